@@ -1,0 +1,452 @@
+"""The learner: a Q table, ε-greedy choices and the four tabular update rules.
+
+Every choice and every update comes back as a small frozen record (:class:`Choice`,
+:class:`Update`) holding each number involved, so the widget's panels and the lessons can show
+the arithmetic instead of re-doing it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .randomness import UniformStream
+from .world import Action
+
+__all__ = ["QLearner", "Choice", "Update", "METHODS"]
+
+#: The update rules a :class:`QLearner` knows, with the name each goes by in the lessons.
+METHODS = {
+    "q-learning": "Q-learning",
+    "sarsa": "Sarsa",
+    "expected-sarsa": "Expected Sarsa",
+    "double-q": "Double Q-learning",
+}
+
+
+@dataclass(frozen=True)
+class Choice:
+    """How one action was chosen.
+
+    Attributes
+    ----------
+    state : int
+        Where the choice was made.
+    action : int
+        The action chosen.
+    explored : bool
+        True when the roll fell below ε and the action was drawn at random.
+    roll : float
+        The uniform number in [0, 1) compared with ε.
+    epsilon : float
+        The ε in force.
+    q_values : tuple of float
+        Q(state, ·) as the learner saw it, in action order.
+    greedy : tuple of int
+        The actions sharing the highest Q value (more than one is a tie).
+    """
+
+    state: int
+    action: int
+    explored: bool
+    roll: float
+    epsilon: float
+    q_values: tuple[float, ...]
+    greedy: tuple[int, ...]
+
+    @property
+    def tie(self) -> bool:
+        """Whether several actions shared the best Q value (broken at random)."""
+        return len(self.greedy) > 1
+
+    def describe(self) -> str:
+        """The choice in one line, e.g. ``roll 0.72 ≥ ε 0.30 → exploit: RIGHT``."""
+        name = Action(self.action).name
+        if self.explored:
+            return f"roll {self.roll:.2f} < ε {self.epsilon:.2f} → explore: random {name}"
+        tie = ""
+        if self.tie:
+            tied = ", ".join(Action(a).name for a in self.greedy)
+            tie = f" (tie between {tied}, broken at random)"
+        return f"roll {self.roll:.2f} ≥ ε {self.epsilon:.2f} → exploit: {name}{tie}"
+
+
+@dataclass(frozen=True)
+class Update:
+    """One temporal-difference update of Q(s, a), with every number of its arithmetic.
+
+    ``target = reward + gamma * next_value * (1 - terminated)`` and
+    ``new_q = old_q + alpha * (target - old_q)``.
+
+    Attributes
+    ----------
+    state, action, reward, next_state, terminated
+        The transition learned from.
+    alpha, gamma : float
+        The step size used (after any decay) and the discount.
+    old_q : float
+        Q(s, a) before the update.
+    next_value : float
+        The estimate of the future from s': max Q(s', a') for Q-learning, Q(s', a') for Sarsa,
+        the ε-greedy expectation for Expected Sarsa, the other table's value of the first
+        table's best action for Double Q-learning. Counted only when not terminated.
+    target : float
+        The TD target.
+    td_error : float
+        ``target - old_q``, the surprise.
+    new_q : float
+        Q(s, a) after the update.
+    method : str
+        The update rule.
+    next_action : int or None
+        The a' that Sarsa bootstrapped from.
+    table : str or None
+        For Double Q-learning, the table that was updated ("A" or "B").
+    """
+
+    state: int
+    action: int
+    reward: float
+    next_state: int
+    terminated: bool
+    alpha: float
+    gamma: float
+    old_q: float
+    next_value: float
+    target: float
+    td_error: float
+    new_q: float
+    method: str = "q-learning"
+    next_action: int | None = None
+    table: str | None = None
+
+    @property
+    def max_next_q(self) -> float:
+        """Alias of ``next_value``, named as the Q-learning panel labels it."""
+        return self.next_value
+
+    def describe(self) -> str:
+        """The update with its numbers filled in, on one line."""
+        future = "0 (terminal)" if self.terminated else f"{self.gamma:g} × {self.next_value:.3f}"
+        return (
+            f"Q ← {self.old_q:.3f} + {self.alpha:g} × [{self.reward:g} + {future} - "
+            f"{self.old_q:.3f}] = {self.new_q:.3f}"
+        )
+
+
+def _unit_interval(name: str, value: float, *, open_left: bool = False) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    low_ok = number > 0.0 if open_left else number >= 0.0
+    if not (low_ok and number <= 1.0):
+        interval = "(0, 1]" if open_left else "[0, 1]"
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return number
+
+
+def epsilon_greedy_value(row: list[float], epsilon: float) -> float:
+    """The expected Q of a state whose Q values are ``row`` under an ε-greedy policy.
+
+    Each action gets ε / n; the best ones share the remaining 1 - ε. Summed in action order
+    with plain floats, so every caller gets the same bits.
+    """
+    best = max(row)
+    n_best = row.count(best)
+    explore = epsilon / len(row)
+    exploit = (1.0 - epsilon) / n_best
+    value = 0.0
+    for q in row:
+        value += (explore + exploit) * q if q == best else explore * q
+    return value
+
+
+def check_method(method: str) -> str:
+    """Return ``method`` if it is a known update rule, else raise a ``ValueError`` listing them."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of: {', '.join(METHODS)}")
+    return method
+
+
+class QLearner:
+    """A tabular learner with an ε-greedy behaviour policy.
+
+    Parameters
+    ----------
+    n_states : int
+        Rows of the Q table.
+    alpha : float
+        Step size in (0, 1].
+    gamma : float
+        Discount in [0, 1].
+    epsilon : float
+        Probability in [0, 1] of a random action.
+    epsilon_decay : float
+        Factor in [0, 1] applied to ε once per episode (1 keeps ε fixed).
+    epsilon_min : float
+        Floor in [0, 1] that decay never goes below.
+    method : {"q-learning", "sarsa", "expected-sarsa", "double-q"}
+        The update rule.
+    seed : int or None
+        Seeds the learner's random generator (choices and Double Q's coin).
+    alpha_exponent : float or None
+        If given, the step size of Q(s, a) on its n-th update is ``1 / n ** alpha_exponent``
+        instead of ``alpha``: for exponents in (0.5, 1] the sum of step sizes diverges while the
+        sum of their squares converges, as the convergence theorem asks.
+    n_actions : int
+        Columns of the Q table (4 in a gridworld).
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range, not finite, or the method is unknown.
+    """
+
+    def __init__(
+        self,
+        n_states: int,
+        alpha: float = 0.1,
+        gamma: float = 0.9,
+        epsilon: float = 0.3,
+        epsilon_decay: float = 1.0,
+        epsilon_min: float = 0.0,
+        method: str = "q-learning",
+        seed: int | None = None,
+        alpha_exponent: float | None = None,
+        n_actions: int = 4,
+    ) -> None:
+        if not (isinstance(n_states, (int, np.integer)) and n_states > 0):
+            raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
+        if not (isinstance(n_actions, (int, np.integer)) and n_actions > 0):
+            raise ValueError(f"n_actions must be a positive integer, got {n_actions!r}")
+        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
+            raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+        self.n_states = int(n_states)
+        self.n_actions = int(n_actions)
+        self.seed = None if seed is None else int(seed)
+        self.method = check_method(method)
+        self.alpha = _unit_interval("alpha", alpha, open_left=True)
+        self.gamma = _unit_interval("gamma", gamma)
+        self.initial_epsilon = _unit_interval("epsilon", epsilon)
+        self.epsilon_decay = _unit_interval("epsilon_decay", epsilon_decay)
+        self.epsilon_min = _unit_interval("epsilon_min", epsilon_min)
+        self.alpha_exponent = self._check_exponent(alpha_exponent)
+        self.reset()
+
+    @staticmethod
+    def _check_exponent(value: float | None) -> float | None:
+        if value is None:
+            return None
+        number = _unit_interval("alpha_exponent", value, open_left=True)
+        return number
+
+    # -- state ----------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Q to zeros, ε to its start value, visit counts to zero, the generator re-seeded."""
+        shape = (self.n_states, self.n_actions)
+        self.q = np.zeros(shape)
+        # Double Q-learning keeps two tables; ``q`` is then their mean, the estimate it acts on.
+        self.q_a = np.zeros(shape) if self.method == "double-q" else None
+        self.q_b = np.zeros(shape) if self.method == "double-q" else None
+        self.visits = np.zeros(shape, dtype=np.int64)
+        self.epsilon = self.initial_epsilon
+        self.episodes = 0
+        self.rng = UniformStream(self.seed)
+
+    def set_params(self, **params) -> None:
+        """Change ``alpha``, ``gamma``, ``epsilon``, ``epsilon_decay``, ``epsilon_min`` or
+        ``alpha_exponent`` in place, keeping what was learned.
+
+        All values are checked before any is applied, so a bad one changes nothing.
+
+        Raises
+        ------
+        ValueError
+            If a name is unknown or a value is outside its range.
+        """
+        checked = {}
+        for name, value in params.items():
+            if name == "alpha":
+                checked[name] = _unit_interval(name, value, open_left=True)
+            elif name in ("gamma", "epsilon", "epsilon_decay", "epsilon_min"):
+                checked[name] = _unit_interval(name, value)
+            elif name == "alpha_exponent":
+                checked[name] = self._check_exponent(value)
+            else:
+                allowed = "alpha, gamma, epsilon, epsilon_decay, epsilon_min, alpha_exponent"
+                raise ValueError(f"unknown parameter {name!r}; allowed: {allowed}")
+        for name, value in checked.items():
+            setattr(self, name, value)
+        if "epsilon" in checked:
+            self.initial_epsilon = checked["epsilon"]
+
+    def end_episode(self) -> None:
+        """Decay ε once, never below ``epsilon_min``."""
+        self.episodes += 1
+        self.epsilon = max(self.epsilon_min, self.epsilon * self.epsilon_decay)
+
+    # -- acting ---------------------------------------------------------------------------
+
+    def greedy_actions(self, state: int) -> tuple[int, ...]:
+        """The actions with the highest Q value in ``state``."""
+        row = self.q[self._check_state(state)]
+        return tuple(int(a) for a in np.flatnonzero(row == row.max()))
+
+    def choose(self, state: int) -> Choice:
+        """Pick an action ε-greedily; ties between equal Q values are broken at random.
+
+        With every Q equal to zero a first-index argmax would always go up, so random
+        tie-breaking is what lets a fresh agent leave its corner.
+        """
+        state = self._check_state(state)
+        row = self.q[state]
+        greedy = tuple(int(a) for a in np.flatnonzero(row == row.max()))
+        roll = float(self.rng.random())
+        explored = roll < self.epsilon
+        if explored:
+            action = self.rng.below(self.n_actions)
+        elif len(greedy) == 1:
+            action = greedy[0]
+        else:
+            action = greedy[self.rng.below(len(greedy))]
+        return Choice(
+            state=state,
+            action=action,
+            explored=explored,
+            roll=roll,
+            epsilon=self.epsilon,
+            q_values=tuple(float(v) for v in row),
+            greedy=greedy,
+        )
+
+    # -- learning -------------------------------------------------------------------------
+
+    def step_size(self, state: int, action: int) -> float:
+        """The α the next update of Q(state, action) will use."""
+        if self.alpha_exponent is None:
+            return self.alpha
+        return 1.0 / float(self.visits[state, action] + 1) ** self.alpha_exponent
+
+    def expected_value(self, state: int) -> float:
+        """The value of ``state`` under the current ε-greedy policy (Expected Sarsa's target)."""
+        return epsilon_greedy_value(self.q[state].tolist(), self.epsilon)
+
+    def update(
+        self,
+        state: int,
+        action: int,
+        reward: float,
+        next_state: int,
+        terminated: bool,
+        next_action: int | None = None,
+    ) -> Update:
+        """Learn from one transition and return the arithmetic.
+
+        Parameters
+        ----------
+        state, action : int
+            The pair being updated.
+        reward : float
+            What the move earned.
+        next_state : int
+            Where it led.
+        terminated : bool
+            Whether ``next_state`` ends the episode: then the target is the reward alone.
+            A truncated episode is not terminated, so its last update still bootstraps.
+        next_action : int, optional
+            The action Sarsa will take in ``next_state``; required by Sarsa unless terminated.
+
+        Raises
+        ------
+        ValueError
+            If a state or action is out of range, the reward is not finite, or Sarsa has no
+            ``next_action``.
+        """
+        state = self._check_state(state)
+        next_state = self._check_state(next_state)
+        action = self._check_action(action)
+        reward = float(reward)
+        if not math.isfinite(reward):
+            raise ValueError(f"reward must be finite, got {reward!r}")
+        terminated = bool(terminated)
+        if self.method == "sarsa" and not terminated:
+            if next_action is None:
+                raise ValueError("sarsa bootstraps from Q(s', a'): pass next_action")
+            next_action = self._check_action(next_action)
+
+        alpha = self.step_size(state, action)
+        table = None
+        if self.method == "double-q":
+            table = "A" if self.rng.random() < 0.5 else "B"
+            learn, judge = (self.q_a, self.q_b) if table == "A" else (self.q_b, self.q_a)
+            old_q = float(learn[state, action])
+            row = learn[next_state]
+            candidates = np.flatnonzero(row == row.max())
+            pick = 0 if len(candidates) == 1 else self.rng.below(len(candidates))
+            next_value = float(judge[next_state, candidates[pick]])
+        else:
+            learn = self.q
+            old_q = float(learn[state, action])
+            if self.method == "q-learning":
+                next_value = float(self.q[next_state].max())
+            elif self.method == "sarsa":
+                next_value = 0.0 if terminated else float(self.q[next_state, next_action])
+            else:
+                next_value = self.expected_value(next_state)
+
+        target = reward + self.gamma * next_value * (1.0 - terminated)
+        td_error = target - old_q
+        new_q = old_q + alpha * td_error
+        learn[state, action] = new_q
+        if self.method == "double-q":
+            self.q[state, action] = 0.5 * (self.q_a[state, action] + self.q_b[state, action])
+        self.visits[state, action] += 1
+        return Update(
+            state=state,
+            action=action,
+            reward=reward,
+            next_state=next_state,
+            terminated=terminated,
+            alpha=alpha,
+            gamma=self.gamma,
+            old_q=old_q,
+            next_value=next_value,
+            target=target,
+            td_error=td_error,
+            new_q=new_q,
+            method=self.method,
+            next_action=next_action if self.method == "sarsa" else None,
+            table=table,
+        )
+
+    # -- validation -----------------------------------------------------------------------
+
+    def _check_state(self, state: int) -> int:
+        if not (
+            isinstance(state, (int, np.integer))
+            and not isinstance(state, bool)
+            and 0 <= state < self.n_states
+        ):
+            raise ValueError(f"state must be an integer in 0..{self.n_states - 1}, got {state!r}")
+        return int(state)
+
+    def _check_action(self, action: int) -> int:
+        if not (
+            isinstance(action, (int, np.integer))
+            and not isinstance(action, bool)
+            and 0 <= action < self.n_actions
+        ):
+            raise ValueError(f"action must be an integer in 0..{self.n_actions - 1}, got {action!r}")
+        return int(action)
+
+    def __repr__(self) -> str:
+        return (
+            f"<QLearner {self.method} alpha={self.alpha:g} gamma={self.gamma:g} "
+            f"epsilon={self.epsilon:g} states={self.n_states}>"
+        )

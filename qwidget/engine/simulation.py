@@ -1,0 +1,398 @@
+"""One agent learning in one world: the loop of observe, choose, act, learn.
+
+:class:`Simulation` owns the agent's position and the episode bookkeeping; the learner owns Q.
+``step()`` returns a :class:`StepRecord` with everything the widget's panels show. ``train()``
+runs whole episodes on a fast path with the same rules and the same random draws.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .agents import Choice, QLearner, Update
+from .randomness import UniformStream
+from .world import Action, GridWorld
+
+__all__ = ["Simulation", "StepRecord"]
+
+#: Finished episodes that ``average_reward()`` averages over unless told otherwise.
+AVERAGE_WINDOW = 100
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One step of the agent-environment loop.
+
+    Attributes
+    ----------
+    episode : int
+        The episode the step belongs to, counted from 0.
+    step : int
+        The step's number within its episode, counted from 1.
+    state, next_state : int
+        Where the agent was and where the move left it.
+    position, next_position : tuple of int
+        The same as ``(x, y)``.
+    choice : Choice
+        How the action was chosen.
+    reward : float
+        What the environment returned.
+    terminated : bool
+        The move reached a terminal cell.
+    truncated : bool
+        The episode hit ``max_steps`` without terminating.
+    update : Update
+        The Q update the step caused.
+    episode_reward : float
+        The episode's total reward including this step.
+    """
+
+    episode: int
+    step: int
+    state: int
+    position: tuple[int, int]
+    choice: Choice
+    next_state: int
+    next_position: tuple[int, int]
+    reward: float
+    terminated: bool
+    truncated: bool
+    update: Update
+    episode_reward: float
+
+    @property
+    def action(self) -> int:
+        """The action taken."""
+        return self.choice.action
+
+    @property
+    def done(self) -> bool:
+        """Whether this step ended its episode."""
+        return self.terminated or self.truncated
+
+    def describe(self) -> str:
+        """The step as a short log line."""
+        how = "explore" if self.choice.explored else "exploit"
+        end = " · goal!" if self.terminated and self.reward > 0 else ""
+        end = " · terminal" if self.terminated and not end else end
+        end = " · time limit" if self.truncated else end
+        return (
+            f"ep {self.episode} step {self.step}: {self.position} {Action(self.action).name} "
+            f"→ {self.next_position}  R={self.reward:g}  ({how}){end}"
+        )
+
+
+class Simulation:
+    """An agent, its learner and a world, stepped one move at a time.
+
+    Parameters
+    ----------
+    world : GridWorld
+        Where the agent lives.
+    learner : QLearner, optional
+        Its Q table and update rule; a default ``QLearner`` (α 0.1, γ 0.9, ε 0.3) if omitted.
+    max_steps : int
+        Steps after which an episode is truncated.
+    seed : int, optional
+        Seeds the generator that draws slips. Defaults to one derived from the learner's seed,
+        so a seeded learner alone makes the whole run reproducible.
+    log_size : int
+        How many recent steps ``log`` keeps.
+    history_size : int
+        How many finished episodes ``episode_rewards`` and ``episode_lengths`` keep; older ones
+        are dropped so memory stays flat in long runs. ``episode`` still counts them all.
+
+    Attributes
+    ----------
+    state : int
+        The agent's current state.
+    episode : int
+        Finished episodes; also the number of the current one, counted from 0.
+    step_in_episode : int
+        Steps taken in the current episode.
+    total_steps : int
+        Steps taken since the last ``reset_all``.
+    episode_reward : float
+        The current episode's reward so far.
+    trail : list of int
+        States visited in the current episode, the start first.
+    last_trail : list of int
+        The trail of the episode that finished last.
+    log : collections.deque of StepRecord
+        The most recent steps, newest last.
+    last : StepRecord or None
+        The latest step.
+    """
+
+    def __init__(
+        self,
+        world: GridWorld,
+        learner: QLearner | None = None,
+        max_steps: int = 100,
+        seed: int | None = None,
+        log_size: int = 50,
+        history_size: int = 10_000,
+    ) -> None:
+        if not isinstance(world, GridWorld):
+            raise ValueError(f"world must be a qwidget.GridWorld, got {world!r}")
+        learner = QLearner(world.n_states) if learner is None else learner
+        if not isinstance(learner, QLearner):
+            raise ValueError(f"learner must be a qwidget.QLearner, got {learner!r}")
+        if learner.n_states != world.n_states or learner.n_actions != world.n_actions:
+            raise ValueError(
+                f"the learner has {learner.n_states} states × {learner.n_actions} actions but the "
+                f"world has {world.n_states} × {world.n_actions}"
+            )
+        for name, value in (
+            ("max_steps", max_steps),
+            ("log_size", log_size),
+            ("history_size", history_size),
+        ):
+            if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool)):
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            if value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
+            raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+        self.world = world
+        self.learner = learner
+        self.max_steps = int(max_steps)
+        self.seed = seed if seed is not None else _derived_seed(learner.seed)
+        self.log_size = int(log_size)
+        self.history_size = int(history_size)
+        self._reset_counters()
+
+    # -- resets ---------------------------------------------------------------------------
+
+    def _reset_counters(self) -> None:
+        self.rng = UniformStream(self.seed)
+        self.episode = 0
+        self.total_steps = 0
+        self._rewards: deque[float] = deque(maxlen=self.history_size)
+        self._lengths: deque[int] = deque(maxlen=self.history_size)
+        self.log: deque[StepRecord] = deque(maxlen=self.log_size)
+        self.last: StepRecord | None = None
+        self.last_trail: list[int] = []
+        self._start_episode()
+
+    def _start_episode(self) -> None:
+        self.state = self.world.start
+        self.step_in_episode = 0
+        self.episode_reward = 0.0
+        self.trail = [self.state]
+        # Sarsa picks a' before learning from (s, a); that pick is the next step's action.
+        self._pending: Choice | None = None
+
+    def reset_agent(self) -> None:
+        """Put the agent back on the start; Q, ε and the episode count are kept.
+
+        The interrupted episode is dropped, not counted as finished.
+        """
+        self._start_episode()
+
+    def reset_all(self) -> None:
+        """Forget everything: Q, visit counts, ε, counters, history and generators."""
+        self.learner.reset()
+        self._reset_counters()
+
+    def set_world(self, world: GridWorld) -> None:
+        """Swap in an edited world of the same size, keeping what was learned.
+
+        If the agent stands on a cell that is no longer open (it became a wall or a pit) it
+        goes back to the start; Q rows of cells that became terminal or walls are zeroed,
+        because terminal states keep Q = 0.
+
+        Raises
+        ------
+        ValueError
+            If the new world has another size.
+        """
+        if not isinstance(world, GridWorld):
+            raise ValueError(f"world must be a qwidget.GridWorld, got {world!r}")
+        if (world.rows, world.cols) != (self.world.rows, self.world.cols):
+            raise ValueError(
+                f"the new world is {world.cols}x{world.rows} but this simulation's is "
+                f"{self.world.cols}x{self.world.rows}; make a new Simulation instead"
+            )
+        self.world = world
+        closed = world.terminal | world.wall
+        for table in (self.learner.q, self.learner.q_a, self.learner.q_b):
+            if table is not None:
+                table[closed] = 0.0
+        if not world.is_open(self.state):
+            self._start_episode()
+        else:
+            self.trail = [s for s in self.trail if world.is_open(s)] or [self.state]
+            self._pending = None
+
+    # -- stepping -------------------------------------------------------------------------
+
+    def step(self) -> StepRecord:
+        """Take one step: choose, move, learn; start a new episode if this one ended."""
+        learner, world = self.learner, self.world
+        state = self.state
+        choice = self._pending if self._pending is not None else learner.choose(state)
+        self._pending = None
+        next_state, reward, terminated = world.step(state, choice.action, self.rng)
+        self.step_in_episode += 1
+        self.total_steps += 1
+        self.episode_reward += reward
+        truncated = not terminated and self.step_in_episode >= self.max_steps
+
+        next_action = None
+        if learner.method == "sarsa" and not terminated:
+            upcoming = learner.choose(next_state)
+            next_action = upcoming.action
+            if not truncated:
+                self._pending = upcoming
+        update = learner.update(state, choice.action, reward, next_state, terminated, next_action)
+
+        record = StepRecord(
+            episode=self.episode,
+            step=self.step_in_episode,
+            state=state,
+            position=world.position(state),
+            choice=choice,
+            next_state=next_state,
+            next_position=world.position(next_state),
+            reward=reward,
+            terminated=terminated,
+            truncated=truncated,
+            update=update,
+            episode_reward=self.episode_reward,
+        )
+        self.log.append(record)
+        self.last = record
+        self.state = next_state
+        self.trail.append(next_state)
+        if terminated or truncated:
+            self._finish_episode()
+        return record
+
+    def _finish_episode(self) -> None:
+        self._rewards.append(self.episode_reward)
+        self._lengths.append(self.step_in_episode)
+        self.last_trail = self.trail
+        self.episode += 1
+        self.learner.end_episode()
+        self._start_episode()
+
+    def run_episode(self) -> float:
+        """Step until the current episode ends; return its total reward."""
+        episode = self.episode
+        while self.episode == episode:
+            record = self.step()
+        return record.episode_reward
+
+    def train(
+        self,
+        episodes: int,
+        progress: bool | Callable[[int, int], None] = False,
+    ) -> np.ndarray:
+        """Run ``episodes`` whole episodes as fast as possible.
+
+        The rules and the random draws are those of ``step()``; only the records are skipped.
+        An episode already under way counts as the first one.
+
+        Parameters
+        ----------
+        episodes : int
+            How many episodes to finish.
+        progress : bool or callable
+            ``True`` prints a progress line; a callable is called as ``progress(done, total)``
+            about a hundred times.
+
+        Returns
+        -------
+        numpy.ndarray
+            The total reward of each of those episodes.
+        """
+        if not (isinstance(episodes, (int, np.integer)) and not isinstance(episodes, bool)):
+            raise ValueError(f"episodes must be a non-negative integer, got {episodes!r}")
+        if episodes < 0:
+            raise ValueError(f"episodes must be a non-negative integer, got {episodes!r}")
+        from .fast import run_episodes  # the tight loop lives apart from the readable one
+
+        report = _progress_reporter(progress, episodes)
+        return run_episodes(self, int(episodes), report)
+
+    # -- statistics -----------------------------------------------------------------------
+
+    @property
+    def position(self) -> tuple[int, int]:
+        """The agent's ``(x, y)``."""
+        return self.world.position(self.state)
+
+    @property
+    def episode_rewards(self) -> np.ndarray:
+        """Total reward of each finished episode (the last ``history_size`` of them)."""
+        return np.fromiter(self._rewards, dtype=float, count=len(self._rewards))
+
+    @property
+    def episode_lengths(self) -> np.ndarray:
+        """Steps of each finished episode (the last ``history_size`` of them)."""
+        return np.fromiter(self._lengths, dtype=np.int64, count=len(self._lengths))
+
+    def average_reward(self, window: int = AVERAGE_WINDOW) -> float:
+        """Mean total reward of the last ``window`` finished episodes; 0.0 before the first."""
+        if not (isinstance(window, (int, np.integer)) and window >= 1):
+            raise ValueError(f"window must be a positive integer, got {window!r}")
+        if not self._rewards:
+            return 0.0
+        recent = list(self._rewards)[-int(window) :]
+        return float(sum(recent) / len(recent))
+
+    # -- saving ---------------------------------------------------------------------------
+
+    def save(self, path) -> None:
+        """Write the whole experiment to ``path`` as JSON (see ``qwidget.engine.experiment``).
+
+        The file is written to a temporary name and renamed, so a failed save leaves any old
+        file intact.
+        """
+        from .experiment import save
+
+        save(self, path)
+
+    @classmethod
+    def load(cls, path) -> Simulation:
+        """Read an experiment written by ``save``.
+
+        Raises
+        ------
+        ValueError
+            If the file is not a qwidget experiment, is corrupt, or is from a newer version.
+        """
+        from .experiment import load
+
+        return load(path)
+
+    def __repr__(self) -> str:
+        return (
+            f"<Simulation {self.world!r} {self.learner.method} episode={self.episode} "
+            f"step={self.step_in_episode}>"
+        )
+
+
+def _derived_seed(seed: int | None) -> int | None:
+    # A different stream from the learner's, so slips and choices are independent.
+    if seed is None:
+        return None
+    return int(np.random.SeedSequence([seed, 1]).generate_state(1)[0])
+
+
+def _progress_reporter(progress, total: int) -> Callable[[int, int], None] | None:
+    if callable(progress):
+        return progress
+    if progress:
+
+        def show(done: int, total: int) -> None:
+            end = "\n" if done == total else ""
+            print(f"\rtraining: {done}/{total} episodes", end=end, flush=True)
+
+        return show
+    return None

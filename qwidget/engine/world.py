@@ -1,0 +1,478 @@
+"""The gridworld: cells, rules and the transition table every other part reads.
+
+The dynamics are data. A :class:`GridWorld` builds, once, for every state ``s`` and action ``a``
+up to three outcomes (the intended move and the two perpendicular slips) with their probability,
+next state, reward and termination flag. :meth:`GridWorld.step` and :meth:`GridWorld.outcomes`
+only look them up, and so do planning and the vectorised batch trainer.
+
+Coordinates are ``(x, y)``: ``x`` is the column counted from the left, ``y`` the row counted from
+the top. A state is the integer ``y * cols + x``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, fields
+from enum import IntEnum
+
+import numpy as np
+
+__all__ = ["Action", "Cell", "GridWorld", "Rewards", "MOVES", "PIT_MODES"]
+
+
+class Action(IntEnum):
+    """The four moves, in the order the Q table stores them."""
+
+    UP = 0
+    DOWN = 1
+    LEFT = 2
+    RIGHT = 3
+
+    @property
+    def arrow(self) -> str:
+        """The arrow glyph of this action."""
+        return "↑↓←→"[self]
+
+    @property
+    def perpendicular(self) -> tuple[Action, Action]:
+        """The two directions a slip can send this move to."""
+        if self in (Action.UP, Action.DOWN):
+            return (Action.LEFT, Action.RIGHT)
+        return (Action.UP, Action.DOWN)
+
+
+#: (dx, dy) of each action, indexed by ``Action``; y grows downwards.
+MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (-1, 0), (1, 0))
+
+#: What a pit does: end the episode, or send the agent back to the start and go on.
+PIT_MODES = ("terminal", "restart")
+
+
+class Cell(IntEnum):
+    """The kinds of cell, with the character each has in a text map."""
+
+    EMPTY = 0
+    START = 1
+    WALL = 2
+    PIT = 3
+    GOAL = 4
+
+    @property
+    def char(self) -> str:
+        """The character that stands for this cell in a text map."""
+        return _CHARS[self]
+
+    @classmethod
+    def parse(cls, value: Cell | str | int) -> Cell:
+        """Read a cell from a ``Cell``, its name (``"wall"``), its map character or its number.
+
+        Raises
+        ------
+        ValueError
+            If ``value`` names no cell.
+        """
+        if isinstance(value, Cell):
+            return value
+        if isinstance(value, str):
+            key = value.strip()
+            if key.upper() in cls.__members__:
+                return cls[key.upper()]
+            if key in _FROM_CHAR:
+                return _FROM_CHAR[key]
+        elif isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            if 0 <= int(value) < len(cls):
+                return cls(int(value))
+        allowed = ", ".join(c.name.lower() for c in cls)
+        raise ValueError(f"unknown cell type {value!r}; allowed: {allowed}")
+
+
+_CHARS = {Cell.EMPTY: ".", Cell.START: "S", Cell.WALL: "#", Cell.PIT: "X", Cell.GOAL: "G"}
+# Gymnasium's FrozenLake maps use F (frozen) and H (hole); accept them so its maps read as-is.
+_FROM_CHAR = {c: cell for cell, c in _CHARS.items()} | {"F": Cell.EMPTY, "H": Cell.PIT}
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return number
+
+
+@dataclass(frozen=True)
+class Rewards:
+    """What each kind of move earns.
+
+    Parameters
+    ----------
+    step : float
+        Moving into an empty or start cell (the step cost).
+    wall : float
+        Bumping into a wall or the edge of the grid; the agent stays where it is.
+    pit : float
+        Falling into a pit.
+    goal : float
+        Reaching a goal.
+    """
+
+    step: float = -1.0
+    wall: float = -5.0
+    pit: float = -100.0
+    goal: float = 100.0
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            object.__setattr__(self, field.name, _finite(field.name, getattr(self, field.name)))
+
+    def as_dict(self) -> dict[str, float]:
+        """The rewards as a plain dictionary (for JSON)."""
+        return {field.name: getattr(self, field.name) for field in fields(self)}
+
+
+class GridWorld:
+    """A rectangular grid the agent crosses from its start to a goal.
+
+    Description
+        Each cell is empty, the start, a wall, a pit or a goal. The agent moves one cell up,
+        down, left or right per step. With probability ``slip`` the move goes to one of the two
+        perpendicular directions instead (half the probability each).
+    Action space
+        ``Action.UP, DOWN, LEFT, RIGHT`` = 0, 1, 2, 3.
+    Observation space
+        The state ``y * cols + x`` of the agent's cell, ``0 <= state < rows * cols``.
+    Starting state
+        The single start cell.
+    Reward
+        ``rewards.step`` for moving into an empty or start cell, ``rewards.wall`` for bumping
+        into a wall or the edge (the agent stays), ``rewards.pit`` for a pit and
+        ``rewards.goal`` for a goal.
+    Episode end
+        Reaching a goal ends the episode. A pit ends it when ``pit="terminal"``; with
+        ``pit="restart"`` the agent is put back on the start and the episode goes on (as in
+        Sutton & Barto's cliff walking).
+
+    Parameters
+    ----------
+    cells : sequence of sequences of Cell, str or int
+        The grid, row by row from the top.
+    rewards : Rewards, optional
+        The reward of each kind of move.
+    slip : float, optional
+        Probability in ``[0, 1]`` that a move slips to a perpendicular direction.
+    pit : {"terminal", "restart"}, optional
+        What a pit does.
+    name : str, optional
+        A label for the world (the preset's name, for instance).
+
+    Raises
+    ------
+    ValueError
+        If the grid is empty or ragged, names an unknown cell, has no start or more than one,
+        or has no goal; if ``slip`` is outside ``[0, 1]`` or ``pit`` is not a known mode.
+    """
+
+    def __init__(
+        self,
+        cells: Sequence[Sequence[Cell | str | int]] | np.ndarray,
+        rewards: Rewards | None = None,
+        slip: float = 0.0,
+        pit: str = "terminal",
+        name: str | None = None,
+    ) -> None:
+        grid = _parse_grid(cells)
+        rewards = Rewards() if rewards is None else rewards
+        if not isinstance(rewards, Rewards):
+            raise ValueError(f"rewards must be a qwidget.Rewards, got {rewards!r}")
+        slip = _finite("slip", slip)
+        if not 0.0 <= slip <= 1.0:
+            raise ValueError(f"slip must be in [0, 1], got {slip}")
+        if pit not in PIT_MODES:
+            raise ValueError(f"pit must be one of {', '.join(map(repr, PIT_MODES))}, got {pit!r}")
+
+        self._grid = grid
+        self._grid.setflags(write=False)
+        self.rewards = rewards
+        self.slip = slip
+        self.pit = pit
+        self.name = name
+        self.rows, self.cols = grid.shape
+        self.n_states = self.rows * self.cols
+        self.n_actions = len(Action)
+        self.start = int(np.flatnonzero(grid.ravel() == Cell.START)[0])
+        self._build_tables()
+
+    # -- construction -------------------------------------------------------------------------
+
+    @classmethod
+    def from_text(cls, text: str, **options) -> GridWorld:
+        """Build a world from a text map, one line per row.
+
+        ``S`` start, ``.`` empty, ``#`` wall, ``X`` pit, ``G`` goal (Gymnasium's ``F`` and ``H``
+        are read as empty and pit). Blank lines and surrounding spaces are ignored. Other keyword
+        arguments go to :class:`GridWorld`.
+
+        Raises
+        ------
+        ValueError
+            If the map is empty or ragged or holds an unknown character (see ``GridWorld``).
+        """
+        if not isinstance(text, str):
+            raise ValueError(f"a text map must be a string, got {type(text).__name__}")
+        lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+        if not lines:
+            raise ValueError("the map is empty: give at least one row, e.g. 'S.G'")
+        return cls([list(line) for line in lines], **options)
+
+    def to_text(self) -> str:
+        """The map as text, one line per row; ``GridWorld.from_text`` reads it back."""
+        return "\n".join("".join(Cell(v).char for v in row) for row in self._grid)
+
+    def with_cell(self, x: int, y: int, cell: Cell | str) -> GridWorld:
+        """A copy of this world with the cell at ``(x, y)`` replaced; rules are kept.
+
+        Raises
+        ------
+        ValueError
+            If ``(x, y)`` is off the grid, if the start would be replaced or a second start
+            added, or if the last goal would be removed.
+        """
+        cell = Cell.parse(cell)
+        self._check_xy(x, y)
+        if self._grid[y, x] == Cell.START and cell != Cell.START:
+            raise ValueError(f"the start at ({x}, {y}) cannot be replaced; edit another cell")
+        grid = self._grid.copy()
+        grid[y, x] = cell
+        return GridWorld(grid, rewards=self.rewards, slip=self.slip, pit=self.pit, name=self.name)
+
+    def with_rules(self, **changes) -> GridWorld:
+        """A copy with some of ``rewards``, ``slip``, ``pit`` or ``name`` changed."""
+        allowed = {"rewards", "slip", "pit", "name"}
+        unknown = set(changes) - allowed
+        if unknown:
+            raise ValueError(f"unknown rule {sorted(unknown)}; allowed: {', '.join(sorted(allowed))}")
+        options = {"rewards": self.rewards, "slip": self.slip, "pit": self.pit, "name": self.name}
+        return GridWorld(self._grid, **(options | changes))
+
+    # -- reading ------------------------------------------------------------------------------
+
+    @property
+    def cells(self) -> np.ndarray:
+        """The grid as a read-only ``(rows, cols)`` array of ``Cell`` values."""
+        return self._grid
+
+    def cell(self, x: int, y: int) -> Cell:
+        """The kind of cell at ``(x, y)``."""
+        self._check_xy(x, y)
+        return Cell(int(self._grid[y, x]))
+
+    def state_of(self, x: int, y: int) -> int:
+        """The state index of the cell ``(x, y)``."""
+        self._check_xy(x, y)
+        return int(y) * self.cols + int(x)
+
+    def position(self, state: int) -> tuple[int, int]:
+        """The ``(x, y)`` of a state."""
+        state = self._check_state(state)
+        return state % self.cols, state // self.cols
+
+    def is_terminal(self, state: int) -> bool:
+        """Whether an episode ends on arriving in ``state`` (a goal, or a pit in terminal mode)."""
+        return bool(self.terminal[self._check_state(state)])
+
+    def is_open(self, state: int) -> bool:
+        """Whether the agent can stand on ``state``: not a wall and not terminal."""
+        state = self._check_state(state)
+        return not (self.terminal[state] or self.wall[state])
+
+    def outcomes(self, state: int, action: int) -> list[tuple[float, int, float, bool]]:
+        """The possible results of ``action`` in ``state``, like Gymnasium's ``P[s][a]``.
+
+        Returns
+        -------
+        list of (probability, next_state, reward, terminated)
+            Outcomes with positive probability; equal outcomes are merged, so the probabilities
+            sum to 1. From a terminal or wall state the only outcome is staying, reward 0.
+        """
+        state = self._check_state(state)
+        action = self._check_action(action)
+        merged: dict[tuple[int, float, bool], float] = {}
+        for k in range(3):
+            probability = float(self.probability[state, action, k])
+            if probability > 0.0:
+                key = (
+                    int(self.next_state[state, action, k]),
+                    float(self.reward[state, action, k]),
+                    bool(self.done[state, action, k]),
+                )
+                merged[key] = merged.get(key, 0.0) + probability
+        return [(p, s2, r, d) for (s2, r, d), p in merged.items()]
+
+    def step(
+        self, state: int, action: int, rng: np.random.Generator | None = None
+    ) -> tuple[int, float, bool]:
+        """Take ``action`` in ``state``.
+
+        Parameters
+        ----------
+        state, action : int
+            Where the agent is and what it does.
+        rng : numpy.random.Generator, optional
+            Draws the slip. Needed only when ``slip > 0``.
+
+        Returns
+        -------
+        (next_state, reward, terminated)
+        """
+        state = self._check_state(state)
+        action = self._check_action(action)
+        k = 0
+        if self.slip > 0.0:
+            if rng is None:
+                raise ValueError("this world is slippery: pass rng=numpy.random.default_rng(...)")
+            k = int(np.searchsorted(self.cumulative[state, action], rng.random(), side="right"))
+            k = min(k, 2)
+        return (
+            int(self.next_state[state, action, k]),
+            float(self.reward[state, action, k]),
+            bool(self.done[state, action, k]),
+        )
+
+    def expected_reward(self) -> np.ndarray:
+        """``(n_states, 4)`` expected immediate reward of each state-action pair."""
+        return np.einsum("sak,sak->sa", self.probability, self.reward)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, GridWorld):
+            return NotImplemented
+        return (
+            np.array_equal(self._grid, other._grid)
+            and self.rewards == other.rewards
+            and self.slip == other.slip
+            and self.pit == other.pit
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.to_text(), self.rewards, self.slip, self.pit))
+
+    def __repr__(self) -> str:
+        label = f" {self.name!r}" if self.name else ""
+        return f"<GridWorld{label} {self.cols}x{self.rows} slip={self.slip:g} pit={self.pit!r}>"
+
+    def __str__(self) -> str:
+        return self.to_text()
+
+    # -- the transition table -----------------------------------------------------------------
+
+    def _build_tables(self) -> None:
+        """Fill ``next_state``, ``reward``, ``done`` and ``probability``, shape (S, 4, 3).
+
+        Outcome ``k = 0`` is the intended move, ``k = 1, 2`` the two perpendicular slips.
+        """
+        flat = self._grid.ravel()
+        self.wall = flat == Cell.WALL
+        self.goal = flat == Cell.GOAL
+        self.pits = flat == Cell.PIT
+        self.terminal = self.goal | (self.pits if self.pit == "terminal" else False)
+
+        shape = (self.n_states, self.n_actions, 3)
+        self.next_state = np.zeros(shape, dtype=np.intp)
+        self.reward = np.zeros(shape, dtype=np.float64)
+        self.done = np.zeros(shape, dtype=bool)
+        self.probability = np.zeros(shape, dtype=np.float64)
+
+        single = np.array([1.0, 0.0, 0.0])
+        split = np.array([1.0 - self.slip, self.slip / 2, self.slip / 2])
+        for state in range(self.n_states):
+            if self.terminal[state] or self.wall[state]:
+                # Nothing happens from here: the agent is never asked to act in these states.
+                self.next_state[state] = state
+                self.done[state] = True
+                self.probability[state] = single
+                continue
+            for action in Action:
+                directions = (action, *action.perpendicular)
+                for k, direction in enumerate(directions):
+                    move = self._move(state, direction)
+                    self.next_state[state, action, k], self.reward[state, action, k] = move[:2]
+                    self.done[state, action, k] = move[2]
+                self.probability[state, action] = split
+        self.cumulative = np.cumsum(self.probability, axis=2)
+        for table in (self.next_state, self.reward, self.done, self.probability, self.cumulative):
+            table.setflags(write=False)
+        for mask in (self.wall, self.goal, self.pits, self.terminal):
+            mask.setflags(write=False)
+
+    def _move(self, state: int, direction: Action) -> tuple[int, float, bool]:
+        x, y = state % self.cols, state // self.cols
+        dx, dy = MOVES[direction]
+        nx, ny = x + dx, y + dy
+        if not (0 <= nx < self.cols and 0 <= ny < self.rows) or self._grid[ny, nx] == Cell.WALL:
+            return state, self.rewards.wall, False
+        target = ny * self.cols + nx
+        kind = self._grid[ny, nx]
+        if kind == Cell.GOAL:
+            return target, self.rewards.goal, True
+        if kind == Cell.PIT:
+            if self.pit == "restart":
+                return self.start, self.rewards.pit, False
+            return target, self.rewards.pit, True
+        return target, self.rewards.step, False
+
+    # -- validation ---------------------------------------------------------------------------
+
+    def _check_xy(self, x: int, y: int) -> None:
+        if not (_is_int(x) and _is_int(y) and 0 <= x < self.cols and 0 <= y < self.rows):
+            raise ValueError(
+                f"position ({x!r}, {y!r}) is off the grid; x must be in 0..{self.cols - 1} "
+                f"and y in 0..{self.rows - 1}"
+            )
+
+    def _check_state(self, state: int) -> int:
+        if not (_is_int(state) and 0 <= state < self.n_states):
+            raise ValueError(f"state must be an integer in 0..{self.n_states - 1}, got {state!r}")
+        return int(state)
+
+    def _check_action(self, action: int) -> int:
+        if not (_is_int(action) and 0 <= action < self.n_actions):
+            names = ", ".join(f"{a.value} ({a.name})" for a in Action)
+            raise ValueError(f"action must be one of {names}, got {action!r}")
+        return int(action)
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _parse_grid(cells: Iterable[Iterable[Cell | str | int]] | np.ndarray) -> np.ndarray:
+    if isinstance(cells, str):
+        raise ValueError("pass a text map to GridWorld.from_text, not to GridWorld(...)")
+    try:
+        rows = [list(row) for row in cells]
+    except TypeError:
+        raise ValueError(f"cells must be a sequence of rows, got {cells!r}") from None
+    if not rows or not rows[0]:
+        raise ValueError("the map is empty: give at least one row with at least one cell")
+    widths = {len(row) for row in rows}
+    if len(widths) > 1:
+        lengths = ", ".join(str(len(row)) for row in rows)
+        raise ValueError(f"the map is ragged: every row must have the same length, got {lengths}")
+    grid = np.empty((len(rows), len(rows[0])), dtype=np.int8)
+    for y, row in enumerate(rows):
+        for x, value in enumerate(row):
+            try:
+                grid[y, x] = Cell.parse(value)
+            except ValueError:
+                allowed = "S (start), . (empty), # (wall), X (pit), G (goal)"
+                raise ValueError(
+                    f"unknown map character {value!r} at ({x}, {y}); allowed: {allowed}"
+                ) from None
+    starts = int(np.count_nonzero(grid == Cell.START))
+    if starts != 1:
+        found = "no start" if starts == 0 else f"{starts} starts"
+        raise ValueError(f"the map must have exactly one start (S), found {found}")
+    if not np.any(grid == Cell.GOAL):
+        raise ValueError("the map must have at least one goal (G), found none")
+    return grid
