@@ -1,0 +1,307 @@
+"""The picture as data: engine state in, arrays of shapes and colours out.
+
+Nothing here draws. :mod:`qwidget.widget.canvas` sends these arrays to the browser with a few
+batched ipycanvas calls, and :mod:`qwidget.widget.svg` writes the very same shapes as a static
+SVG for the lessons, so the live widget and the printed handout always agree.
+
+The picture has three layers, painted bottom to top:
+
+``cells``
+    One square per cell in the colour of its kind (start, empty, wall, pit, goal) with its
+    glyph. Changes only when the map is edited.
+``values``
+    For every open cell, the heatmap background (green for a positive best Q, red for a
+    negative one) and four triangles, one per action, pointing up, down, left and right:
+    cyan for a positive Q, magenta for a negative one, brighter for a larger magnitude, dim
+    cyan for exactly zero. Changes at every update, and can be built for a few cells only.
+``overlay``
+    The greedy policy's arrows (on demand), the agent's path this episode and the agent.
+
+Colour scale
+    Q values span from -0.1 (the first update) to about +100 (next to the goal), so a linear
+    scale would hide every small value. Brightness follows ``log(1 + |Q| / Q0)`` divided by
+    ``log(1 + scale / Q0)`` with ``Q0 = 0.1``, from a floor of 30 % for any non-zero value to
+    100 % at ``|Q| = scale``. ``scale`` is the larger of the world's biggest reward and the
+    biggest ``|Q|``, rounded up to 1, 2 or 5 times a power of ten, so it changes rarely.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..engine.world import MOVES, Action, Cell, GridWorld
+
+__all__ = [
+    "CELL_RGB",
+    "CELL_GLYPHS",
+    "AGENT_GLYPH",
+    "Layout",
+    "CellLayer",
+    "ValueLayer",
+    "Overlay",
+    "layout",
+    "cell_layer",
+    "value_layer",
+    "overlay",
+    "colour_scale",
+    "brightness",
+    "pixel_to_cell",
+    "default_cell_size",
+]
+
+#: Base colour of each kind of cell (RGB, 0-255).
+CELL_RGB = {
+    Cell.EMPTY: (38, 44, 58),
+    Cell.START: (40, 70, 120),
+    Cell.WALL: (120, 104, 92),
+    Cell.PIT: (14, 14, 18),
+    Cell.GOAL: (222, 178, 44),
+}
+#: The glyph drawn on each kind of cell (empty cells have none).
+CELL_GLYPHS = {Cell.START: "🚀", Cell.WALL: "🧱", Cell.PIT: "💀", Cell.GOAL: "🏆"}
+AGENT_GLYPH = "🤖"
+
+CYAN = np.array([0, 229, 255], dtype=float)
+MAGENTA = np.array([255, 56, 200], dtype=float)
+GREEN = np.array([40, 170, 70], dtype=float)
+RED = np.array([210, 50, 50], dtype=float)
+TRIANGLE_BASE = np.array([24, 28, 38], dtype=float)
+GRID_LINE_RGB = (18, 20, 27)
+TRAIL_RGB = (255, 214, 102)
+POLICY_RGB = (255, 255, 255)
+
+Q0 = 0.1  # below this magnitude the log scale is nearly linear
+FLOOR = 0.30  # brightness of the smallest non-zero value
+ZERO_BRIGHTNESS = 0.18  # "all-zero Q shows as dim cyan"
+
+
+def colour_scale(world: GridWorld, q: np.ndarray) -> float:
+    """The magnitude shown at full brightness: 1, 2 or 5 × 10^k, at least the largest reward."""
+    rewards = world.rewards
+    peak = max(abs(rewards.step), abs(rewards.wall), abs(rewards.pit), abs(rewards.goal))
+    peak = max(peak, float(np.max(np.abs(q))) if q.size else 0.0, 1e-9)
+    power = 10.0 ** math.floor(math.log10(peak))
+    for mantissa in (1.0, 2.0, 5.0, 10.0):
+        if peak <= mantissa * power * (1 + 1e-12):
+            return mantissa * power
+    return 10.0 * power  # pragma: no cover - the loop always returns
+
+
+def brightness(values: np.ndarray, scale: float) -> np.ndarray:
+    """Brightness in [0, 1] of each value's magnitude on the log scale (0 for exactly zero)."""
+    magnitude = np.abs(np.asarray(values, dtype=float))
+    level = np.log1p(magnitude / Q0) / math.log1p(scale / Q0)
+    shown = FLOOR + (1.0 - FLOOR) * np.clip(level, 0.0, 1.0)
+    return np.where(magnitude > 0.0, shown, 0.0)
+
+
+def _mix(base: np.ndarray, colour: np.ndarray, amount: np.ndarray) -> np.ndarray:
+    amount = np.asarray(amount, dtype=float)[..., None]
+    return np.rint(base * (1.0 - amount) + colour * amount).astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where everything goes: pixel geometry of a ``rows × cols`` grid, computed once.
+
+    Attributes
+    ----------
+    rows, cols, cell_size, width, height : int
+    origins : numpy.ndarray
+        ``(n_states, 2)`` top-left corner of each cell, float32.
+    centres : numpy.ndarray
+        ``(n_states, 2)`` centre of each cell, float32.
+    triangles : numpy.ndarray
+        ``(n_states, 4, 3, 2)`` the three corners of each action's triangle, float32.
+    """
+
+    rows: int
+    cols: int
+    cell_size: int
+    width: int
+    height: int
+    origins: np.ndarray
+    centres: np.ndarray
+    triangles: np.ndarray
+
+
+def layout(world: GridWorld, cell_size: int) -> Layout:
+    """The geometry of ``world`` drawn with square cells of ``cell_size`` pixels."""
+    size = int(cell_size)
+    states = np.arange(world.n_states)
+    origins = np.stack([states % world.cols, states // world.cols], axis=1) * size
+    origins = origins.astype(np.float32)
+    centres = origins + size / 2
+    # Each triangle points away from the centre: its tip near the cell's edge, its base a
+    # little off the centre, so the heatmap background shows between the four.
+    tip, base, half_width = 0.44 * size, 0.12 * size, 0.20 * size
+    triangles = np.empty((world.n_states, 4, 3, 2), dtype=np.float32)
+    for action in Action:
+        dx, dy = MOVES[action]
+        direction = np.array([dx, dy], dtype=np.float32)
+        across = np.array([-dy, dx], dtype=np.float32)
+        triangles[:, action, 0] = centres + direction * tip
+        triangles[:, action, 1] = centres + direction * base + across * half_width
+        triangles[:, action, 2] = centres + direction * base - across * half_width
+    return Layout(
+        rows=world.rows,
+        cols=world.cols,
+        cell_size=size,
+        width=world.cols * size,
+        height=world.rows * size,
+        origins=origins,
+        centres=centres.astype(np.float32),
+        triangles=triangles,
+    )
+
+
+def pixel_to_cell(grid: Layout, px: float, py: float) -> tuple[int, int] | None:
+    """The ``(x, y)`` of the cell under pixel ``(px, py)``, or None outside the grid."""
+    if not (0 <= px < grid.width and 0 <= py < grid.height):
+        return None
+    return int(px // grid.cell_size), int(py // grid.cell_size)
+
+
+@dataclass(frozen=True)
+class CellLayer:
+    """The bottom layer: squares in the colour of each cell's kind, and their glyphs."""
+
+    origins: np.ndarray  # (n, 2) float32
+    size: int
+    rgb: np.ndarray  # (n, 3) uint8
+    glyphs: tuple[tuple[float, float, str], ...]  # (centre x, centre y, glyph)
+
+
+def cell_layer(world: GridWorld, grid: Layout) -> CellLayer:
+    """Every cell's square and glyph."""
+    kinds = world.cells.ravel()
+    palette = np.array([CELL_RGB[Cell(k)] for k in range(len(Cell))], dtype=np.uint8)
+    glyphs = tuple(
+        (float(grid.centres[s, 0]), float(grid.centres[s, 1]), CELL_GLYPHS[Cell(int(kind))])
+        for s, kind in enumerate(kinds)
+        if Cell(int(kind)) in CELL_GLYPHS
+    )
+    return CellLayer(origins=grid.origins, size=grid.cell_size, rgb=palette[kinds], glyphs=glyphs)
+
+
+@dataclass(frozen=True)
+class ValueLayer:
+    """The middle layer for some cells: heatmap squares and four triangles each.
+
+    Attributes
+    ----------
+    states : numpy.ndarray
+        The cells included (open cells only: walls and terminal cells have no Q to show).
+    origins : numpy.ndarray
+        ``(n, 2)`` top-left of each included cell.
+    heat_rgb : numpy.ndarray
+        ``(n, 3)`` background colour: the cell's colour tinted green or red by its best Q.
+    triangles : numpy.ndarray
+        ``(4n, 3, 2)`` triangle corners, cell by cell, in action order.
+    triangle_rgb : numpy.ndarray
+        ``(4n, 3)`` triangle colours.
+    scale : float
+        The magnitude drawn at full brightness.
+    """
+
+    states: np.ndarray
+    origins: np.ndarray
+    size: int
+    heat_rgb: np.ndarray
+    triangles: np.ndarray
+    triangle_rgb: np.ndarray
+    scale: float
+
+
+def value_layer(
+    world: GridWorld,
+    q: np.ndarray,
+    grid: Layout,
+    scale: float | None = None,
+    states: np.ndarray | None = None,
+) -> ValueLayer:
+    """Heatmap and triangles for ``states`` (all open cells by default)."""
+    open_cells = ~(world.wall | world.terminal)
+    if states is None:
+        states = np.flatnonzero(open_cells)
+    else:
+        states = np.asarray(states, dtype=np.intp)
+        states = states[open_cells[states]]
+    scale = colour_scale(world, q) if scale is None else scale
+    values = q[states]
+
+    best = values.max(axis=1) if len(states) else np.zeros(0)
+    base = np.array([CELL_RGB[Cell(int(k))] for k in world.cells.ravel()[states]], dtype=float)
+    base = base.reshape(-1, 3)
+    tint = np.where(best[:, None] >= 0, GREEN, RED)
+    heat = _mix(base, tint, 0.65 * brightness(best, scale))
+
+    shine = brightness(values, scale)
+    hue = np.where(values[..., None] < 0, MAGENTA, CYAN)
+    shine = np.where(values == 0.0, ZERO_BRIGHTNESS, shine)
+    triangle_rgb = _mix(TRIANGLE_BASE, hue, shine).reshape(-1, 3)
+    return ValueLayer(
+        states=states,
+        origins=grid.origins[states],
+        size=grid.cell_size,
+        heat_rgb=heat,
+        triangles=grid.triangles[states].reshape(-1, 3, 2),
+        triangle_rgb=triangle_rgb,
+        scale=scale,
+    )
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """The top layer: policy arrows, the path walked this episode, and the agent."""
+
+    arrows: np.ndarray  # (m, 3, 2) float32 small triangles, one per best action
+    trail: np.ndarray  # (k, 2) float32 cell centres, in the order visited
+    agent: tuple[float, float] | None  # the agent's centre
+    radius: float
+
+
+def overlay(
+    world: GridWorld,
+    grid: Layout,
+    agent: int | None,
+    trail: list[int] | np.ndarray = (),
+    q: np.ndarray | None = None,
+) -> Overlay:
+    """The agent at ``agent``, its ``trail``, and, if ``q`` is given, the greedy arrows.
+
+    Where several actions tie for the best Q every one of them gets an arrow; a cell whose
+    four values are all equal (untouched) gets none.
+    """
+    arrows = np.zeros((0, 3, 2), dtype=np.float32)
+    if q is not None:
+        open_cells = ~(world.wall | world.terminal)
+        best = q == q.max(axis=1, keepdims=True)
+        decided = open_cells & ~best.all(axis=1)
+        states, actions = np.nonzero(best & decided[:, None])
+        centres = grid.centres[states]
+        size = grid.cell_size
+        moves = np.array(MOVES, dtype=np.float32)[actions]
+        across = moves[:, ::-1] * np.array([-1, 1], dtype=np.float32)
+        arrows = np.stack(
+            [
+                centres + moves * 0.30 * size,
+                centres - moves * 0.02 * size + across * 0.09 * size,
+                centres - moves * 0.02 * size - across * 0.09 * size,
+            ],
+            axis=1,
+        ).astype(np.float32)
+    trail = np.asarray(list(trail), dtype=np.intp)
+    path = grid.centres[trail] if trail.size else np.zeros((0, 2), dtype=np.float32)
+    position = None
+    if agent is not None:
+        position = (float(grid.centres[agent, 0]), float(grid.centres[agent, 1]))
+    return Overlay(arrows=arrows, trail=path, agent=position, radius=0.30 * grid.cell_size)
+
+
+def default_cell_size(world: GridWorld, target: int = 480) -> int:
+    """A cell size that makes the grid about ``target`` pixels across, between 28 and 96."""
+    return int(max(28, min(96, target // max(world.rows, world.cols))))
