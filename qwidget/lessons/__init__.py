@@ -9,5 +9,17 @@ from __future__ import annotations
 
 from .answers import EXERCISES, Exercise, check, solution
 from .pictures import Picture, picture, pictures
+from .plots import learning_curves, moving_average, value_map
 
-__all__ = ["EXERCISES", "Exercise", "Picture", "check", "picture", "pictures", "solution"]
+__all__ = [
+    "EXERCISES",
+    "Exercise",
+    "Picture",
+    "check",
+    "learning_curves",
+    "moving_average",
+    "picture",
+    "pictures",
+    "solution",
+    "value_map",
+]
