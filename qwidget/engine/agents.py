@@ -26,6 +26,24 @@ METHODS = {
 }
 
 
+_new_object = object.__new__
+_set_attribute = object.__setattr__
+
+
+def make_record(cls: type, fields: dict):
+    """A frozen dataclass record built from a dict holding every one of its fields.
+
+    The same object ``cls(**fields)`` would give (fields, equality, repr, immutability), at a
+    fraction of the cost: a frozen dataclass's ``__init__`` sets each field through
+    ``object.__setattr__``, which makes a 15-field record cost microseconds, and ``step()``
+    builds three records per move. Only for records without defaults to fill or checks to
+    run: ``fields`` must name every field.
+    """
+    record = _new_object(cls)
+    _set_attribute(record, "__dict__", fields)
+    return record
+
+
 @dataclass(frozen=True)
 class Choice:
     """How one action was chosen.
@@ -166,6 +184,14 @@ def epsilon_greedy_value(row: list[float], epsilon: float) -> float:
     return value
 
 
+def _best_actions(row: list[float]) -> tuple[int, ...]:
+    """The indices of the largest value in ``row``, in order (several when tied)."""
+    best = max(row)
+    if row.count(best) == 1:  # the usual case, two C-level scans
+        return (row.index(best),)
+    return tuple(action for action, value in enumerate(row) if value == best)
+
+
 def check_method(method: str) -> str:
     """Return ``method`` if it is a known update rule, else raise a ``ValueError`` listing them."""
     if method not in METHODS:
@@ -295,8 +321,7 @@ class QLearner:
 
     def greedy_actions(self, state: int) -> tuple[int, ...]:
         """The actions with the highest Q value in ``state``."""
-        row = self.q[self._check_state(state)]
-        return tuple(int(a) for a in np.flatnonzero(row == row.max()))
+        return _best_actions(self.q[self._check_state(state)].tolist())
 
     def choose(self, state: int) -> Choice:
         """Pick an action ε-greedily; ties between equal Q values are broken at random.
@@ -304,10 +329,19 @@ class QLearner:
         With every Q equal to zero a first-index argmax would always go up, so random
         tie-breaking is what lets a fresh agent leave its corner.
         """
-        state = self._check_state(state)
-        row = self.q[state]
-        greedy = tuple(int(a) for a in np.flatnonzero(row == row.max()))
-        roll = float(self.rng.random())
+        return self._choose(self._check_state(state))
+
+    def _choose(self, state: int) -> Choice:
+        """``choose`` for a state already checked (the simulation's own calls)."""
+        # Plain floats: comparing four Python floats is much cheaper than numpy calls on a
+        # four-element row, and gives the same greedy set.
+        row = self.q[state].tolist()
+        best = max(row)
+        if row.count(best) == 1:  # as _best_actions, written out: this runs every step
+            greedy = (row.index(best),)
+        else:
+            greedy = tuple(action for action, value in enumerate(row) if value == best)
+        roll = self.rng.random()
         explored = roll < self.epsilon
         if explored:
             action = self.rng.below(self.n_actions)
@@ -315,14 +349,17 @@ class QLearner:
             action = greedy[0]
         else:
             action = greedy[self.rng.below(len(greedy))]
-        return Choice(
-            state=state,
-            action=action,
-            explored=explored,
-            roll=roll,
-            epsilon=self.epsilon,
-            q_values=tuple(float(v) for v in row),
-            greedy=greedy,
+        return make_record(
+            Choice,
+            {
+                "state": state,
+                "action": action,
+                "explored": explored,
+                "roll": roll,
+                "epsilon": self.epsilon,
+                "q_values": tuple(row),
+                "greedy": greedy,
+            },
         )
 
     # -- learning -------------------------------------------------------------------------
@@ -331,7 +368,7 @@ class QLearner:
         """The α the next update of Q(state, action) will use."""
         if self.alpha_exponent is None:
             return self.alpha
-        return 1.0 / float(self.visits[state, action] + 1) ** self.alpha_exponent
+        return 1.0 / float(self.visits.item(state, action) + 1) ** self.alpha_exponent
 
     def expected_value(self, state: int) -> float:
         """The value of ``state`` under the current ε-greedy policy (Expected Sarsa's target)."""
@@ -379,24 +416,40 @@ class QLearner:
             if next_action is None:
                 raise ValueError("sarsa bootstraps from Q(s', a'): pass next_action")
             next_action = self._check_action(next_action)
+        return self._update(state, action, reward, next_state, terminated, next_action)
 
-        alpha = self.step_size(state, action)
+    def _update(
+        self,
+        state: int,
+        action: int,
+        reward: float,
+        next_state: int,
+        terminated: bool,
+        next_action: int | None,
+    ) -> Update:
+        """``update`` for arguments already checked (the simulation's own calls)."""
+        # Single entries are read with ``.item`` (a Python float) and rows with ``.tolist``:
+        # numpy's per-call overhead dwarfs the arithmetic on a handful of numbers.
+        visits = self.visits.item(state, action)
+        if self.alpha_exponent is None:
+            alpha = self.alpha
+        else:
+            alpha = 1.0 / float(visits + 1) ** self.alpha_exponent
         table = None
         if self.method == "double-q":
             table = "A" if self.rng.random() < 0.5 else "B"
             learn, judge = (self.q_a, self.q_b) if table == "A" else (self.q_b, self.q_a)
-            old_q = float(learn[state, action])
-            row = learn[next_state]
-            candidates = np.flatnonzero(row == row.max())
+            old_q = learn.item(state, action)
+            candidates = _best_actions(learn[next_state].tolist())
             pick = 0 if len(candidates) == 1 else self.rng.below(len(candidates))
-            next_value = float(judge[next_state, candidates[pick]])
+            next_value = judge.item(next_state, candidates[pick])
         else:
             learn = self.q
-            old_q = float(learn[state, action])
+            old_q = learn.item(state, action)
             if self.method == "q-learning":
-                next_value = float(self.q[next_state].max())
+                next_value = max(self.q[next_state].tolist())
             elif self.method == "sarsa":
-                next_value = 0.0 if terminated else float(self.q[next_state, next_action])
+                next_value = 0.0 if terminated else self.q.item(next_state, next_action)
             else:
                 next_value = self.expected_value(next_state)
 
@@ -405,29 +458,36 @@ class QLearner:
         new_q = old_q + alpha * td_error
         learn[state, action] = new_q
         if self.method == "double-q":
-            self.q[state, action] = 0.5 * (self.q_a[state, action] + self.q_b[state, action])
-        self.visits[state, action] += 1
-        return Update(
-            state=state,
-            action=action,
-            reward=reward,
-            next_state=next_state,
-            terminated=terminated,
-            alpha=alpha,
-            gamma=self.gamma,
-            old_q=old_q,
-            next_value=next_value,
-            target=target,
-            td_error=td_error,
-            new_q=new_q,
-            method=self.method,
-            next_action=next_action if self.method == "sarsa" else None,
-            table=table,
+            self.q[state, action] = 0.5 * (
+                self.q_a.item(state, action) + self.q_b.item(state, action)
+            )
+        self.visits[state, action] = visits + 1
+        return make_record(
+            Update,
+            {
+                "state": state,
+                "action": action,
+                "reward": reward,
+                "next_state": next_state,
+                "terminated": terminated,
+                "alpha": alpha,
+                "gamma": self.gamma,
+                "old_q": old_q,
+                "next_value": next_value,
+                "target": target,
+                "td_error": td_error,
+                "new_q": new_q,
+                "method": self.method,
+                "next_action": next_action if self.method == "sarsa" else None,
+                "table": table,
+            },
         )
 
     # -- validation -----------------------------------------------------------------------
 
     def _check_state(self, state: int) -> int:
+        if type(state) is int and 0 <= state < self.n_states:  # the common case, checked cheaply
+            return state
         if not (
             isinstance(state, (int, np.integer))
             and not isinstance(state, bool)
@@ -437,12 +497,16 @@ class QLearner:
         return int(state)
 
     def _check_action(self, action: int) -> int:
+        if type(action) is int and 0 <= action < self.n_actions:
+            return action
         if not (
             isinstance(action, (int, np.integer))
             and not isinstance(action, bool)
             and 0 <= action < self.n_actions
         ):
-            raise ValueError(f"action must be an integer in 0..{self.n_actions - 1}, got {action!r}")
+            raise ValueError(
+                f"action must be an integer in 0..{self.n_actions - 1}, got {action!r}"
+            )
         return int(action)
 
     def __repr__(self) -> str:

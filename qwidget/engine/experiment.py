@@ -228,7 +228,11 @@ def _build(data: dict) -> Simulation:
 
 
 def _table(name: str, rows, shape: tuple[int, int]) -> np.ndarray:
-    table = np.asarray(rows, dtype=float)
+    try:
+        table = np.asarray(rows, dtype=float)
+    except (TypeError, ValueError):
+        # Ragged rows or non-numbers; numpy's own message does not say which table.
+        raise ValueError(f"{name} must be a {shape[0]} x {shape[1]} table of numbers") from None
     if table.shape != shape:
         raise ValueError(f"{name} has shape {table.shape}, the map needs {shape}")
     if not np.all(np.isfinite(table)):
@@ -252,4 +256,3 @@ def _state(world: GridWorld, value) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < world.n_states:
         raise ValueError(f"trail state {value!r} is not in 0..{world.n_states - 1}")
     return value
-

@@ -9,6 +9,10 @@ identical results.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from itertools import chain
+from operator import length_hint
+
 import numpy as np
 
 __all__ = ["UniformStream"]
@@ -21,26 +25,52 @@ class UniformStream:
     ----------
     seed : int or None
         Seeds the generator; ``None`` draws fresh entropy.
+
+    Attributes
+    ----------
+    random : callable
+        ``random()`` returns the next uniform number in [0, 1).
+    generator : numpy.random.Generator
+        The generator the blocks come from.
+
+    Notes
+    -----
+    Numbers are drawn ``BLOCK`` at a time and handed out by an iterator that chains the
+    blocks, so ``random`` is the iterator's C-level ``__next__``: no Python frame per
+    number, which is most of what the engine's inner loops pay for randomness. How far into
+    the current block the stream is (``position``) is read back from the block iterator's
+    remaining length.
     """
 
     BLOCK = 1024
 
     def __init__(self, seed: int | None = None) -> None:
         self.generator = np.random.default_rng(seed)
-        self._refill()
+        self._start(position=0)
 
-    def _refill(self) -> None:
+    def _start(self, position: int) -> None:
+        """Draw a fresh block from the generator and stand ``position`` numbers into it."""
+        self._next_block()
+        for _ in range(position):
+            next(self._block)
+        self.random = chain.from_iterable(self._blocks()).__next__
+
+    def _next_block(self) -> Iterator[float]:
+        # The state *before* the block is what get_state saves: replaying it redraws the block.
         self._block_state = self.generator.bit_generator.state
-        self.buffer = self.generator.random(self.BLOCK).tolist()
-        self.position = 0
+        self._block = iter(self.generator.random(self.BLOCK).tolist())
+        return self._block
 
-    def random(self) -> float:
-        """The next uniform number in [0, 1)."""
-        if self.position == self.BLOCK:
-            self._refill()
-        value = self.buffer[self.position]
-        self.position += 1
-        return value
+    def _blocks(self) -> Iterator[Iterator[float]]:
+        """The current block, then new ones for ever (``chain`` asks only when one runs out)."""
+        yield self._block
+        while True:
+            yield self._next_block()
+
+    @property
+    def position(self) -> int:
+        """How many numbers of the current block have been used (0 to ``BLOCK``)."""
+        return self.BLOCK - length_hint(self._block)
 
     def below(self, n: int) -> int:
         """A uniform integer in ``0..n-1``, taken from one uniform number."""
@@ -67,5 +97,12 @@ class UniformStream:
         if not 0 <= position <= self.BLOCK:
             raise ValueError(f"random-stream position must be in 0..{self.BLOCK}, got {position}")
         self.generator = generator
-        self._refill()
-        self.position = position
+        self._start(position)
+
+    # The chained iterator cannot be pickled or deep-copied; the snapshot stands in for it.
+    def __getstate__(self) -> dict:
+        return self.get_state()
+
+    def __setstate__(self, state: dict) -> None:
+        self.generator = np.random.default_rng()
+        self.set_state(state)

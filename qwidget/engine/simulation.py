@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .agents import Choice, QLearner, Update
+from .agents import Choice, QLearner, Update, make_record
 from .randomness import UniformStream
 from .world import Action, GridWorld
 
@@ -235,9 +235,12 @@ class Simulation:
         """Take one step: choose, move, learn; start a new episode if this one ended."""
         learner, world = self.learner, self.world
         state = self.state
-        choice = self._pending if self._pending is not None else learner.choose(state)
+        # The unchecked ``_choose``, ``_step`` and ``_update``: the states and actions passed
+        # between the world and the learner are valid, and checking them again would cost
+        # more than the step itself.
+        choice = self._pending if self._pending is not None else learner._choose(state)
         self._pending = None
-        next_state, reward, terminated = world.step(state, choice.action, self.rng)
+        next_state, reward, terminated = world._step(state, choice.action, self.rng)
         self.step_in_episode += 1
         self.total_steps += 1
         self.episode_reward += reward
@@ -245,25 +248,29 @@ class Simulation:
 
         next_action = None
         if learner.method == "sarsa" and not terminated:
-            upcoming = learner.choose(next_state)
+            upcoming = learner._choose(next_state)
             next_action = upcoming.action
             if not truncated:
                 self._pending = upcoming
-        update = learner.update(state, choice.action, reward, next_state, terminated, next_action)
+        update = learner._update(state, choice.action, reward, next_state, terminated, next_action)
 
-        record = StepRecord(
-            episode=self.episode,
-            step=self.step_in_episode,
-            state=state,
-            position=world.position(state),
-            choice=choice,
-            next_state=next_state,
-            next_position=world.position(next_state),
-            reward=reward,
-            terminated=terminated,
-            truncated=truncated,
-            update=update,
-            episode_reward=self.episode_reward,
+        cols = world.cols
+        record = make_record(
+            StepRecord,
+            {
+                "episode": self.episode,
+                "step": self.step_in_episode,
+                "state": state,
+                "position": (state % cols, state // cols),
+                "choice": choice,
+                "next_state": next_state,
+                "next_position": (next_state % cols, next_state // cols),
+                "reward": reward,
+                "terminated": terminated,
+                "truncated": truncated,
+                "update": update,
+                "episode_reward": self.episode_reward,
+            },
         )
         self.log.append(record)
         self.last = record

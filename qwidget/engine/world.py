@@ -252,7 +252,9 @@ class GridWorld:
         allowed = {"rewards", "slip", "pit", "name"}
         unknown = set(changes) - allowed
         if unknown:
-            raise ValueError(f"unknown rule {sorted(unknown)}; allowed: {', '.join(sorted(allowed))}")
+            raise ValueError(
+                f"unknown rule {sorted(unknown)}; allowed: {', '.join(sorted(allowed))}"
+            )
         options = {"rewards": self.rewards, "slip": self.slip, "pit": self.pit, "name": self.name}
         return GridWorld(self._grid, **(options | changes))
 
@@ -283,9 +285,13 @@ class GridWorld:
         return bool(self.terminal[self._check_state(state)])
 
     def is_open(self, state: int) -> bool:
-        """Whether the agent can stand on ``state``: not a wall and not terminal."""
+        """Whether the agent can stand on ``state``: not a wall, a pit or a goal.
+
+        A pit in ``"restart"`` mode is not terminal, but the agent never stands on it either:
+        falling in puts it back on the start.
+        """
         state = self._check_state(state)
-        return not (self.terminal[state] or self.wall[state])
+        return not (self.terminal[state] or self.wall[state] or self.pits[state])
 
     def outcomes(self, state: int, action: int) -> list[tuple[float, int, float, bool]]:
         """The possible results of ``action`` in ``state``, like Gymnasium's ``P[s][a]``.
@@ -326,19 +332,20 @@ class GridWorld:
         -------
         (next_state, reward, terminated)
         """
-        state = self._check_state(state)
-        action = self._check_action(action)
-        k = 0
-        if self.slip > 0.0:
-            if rng is None:
-                raise ValueError("this world is slippery: pass rng=numpy.random.default_rng(...)")
-            k = int(np.searchsorted(self.cumulative[state, action], rng.random(), side="right"))
-            k = min(k, 2)
-        return (
-            int(self.next_state[state, action, k]),
-            float(self.reward[state, action, k]),
-            bool(self.done[state, action, k]),
-        )
+        if self.slip > 0.0 and rng is None:
+            raise ValueError("this world is slippery: pass rng=numpy.random.default_rng(...)")
+        return self._step(self._check_state(state), self._check_action(action), rng)
+
+    def _step(self, state: int, action: int, rng) -> tuple[int, float, bool]:
+        """``step`` for a valid state and action (the simulation's own calls)."""
+        outcomes = self.transitions[state][action]
+        if self.slip == 0.0:
+            return outcomes[0]
+        # One uniform number picks the outcome: below the first edge the intended move, then
+        # the two slips (the edges are the cumulative probabilities).
+        roll = rng.random()
+        first, second = self.slip_edges[state][action]
+        return outcomes[0 if roll < first else 1 if roll < second else 2]
 
     def expected_reward(self) -> np.ndarray:
         """``(n_states, 4)`` expected immediate reward of each state-action pair."""
@@ -400,6 +407,14 @@ class GridWorld:
                     self.done[state, action, k] = move[2]
                 self.probability[state, action] = split
         self.cumulative = np.cumsum(self.probability, axis=2)
+        # Plain-Python copies for the code that reads one entry at a time (``step`` and the
+        # simulation's loops): indexing a list is several times cheaper than a numpy array,
+        # and its entries are already Python ints, floats and bools.
+        self.transitions = [
+            [tuple(zip(*outcome)) for outcome in zip(*by_action)]
+            for by_action in zip(self.next_state.tolist(), self.reward.tolist(), self.done.tolist())
+        ]
+        self.slip_edges = self.cumulative[:, :, :2].tolist()
         for table in (self.next_state, self.reward, self.done, self.probability, self.cumulative):
             table.setflags(write=False)
         for mask in (self.wall, self.goal, self.pits, self.terminal):
@@ -431,11 +446,15 @@ class GridWorld:
             )
 
     def _check_state(self, state: int) -> int:
+        if type(state) is int and 0 <= state < self.n_states:  # the common case, checked cheaply
+            return state
         if not (_is_int(state) and 0 <= state < self.n_states):
             raise ValueError(f"state must be an integer in 0..{self.n_states - 1}, got {state!r}")
         return int(state)
 
     def _check_action(self, action: int) -> int:
+        if type(action) is int and 0 <= action < self.n_actions:
+            return action
         if not (_is_int(action) and 0 <= action < self.n_actions):
             names = ", ".join(f"{a.value} ({a.name})" for a in Action)
             raise ValueError(f"action must be one of {names}, got {action!r}")

@@ -10,16 +10,21 @@ from __future__ import annotations
 from .answers import EXERCISES, Exercise, check, solution
 from .pictures import Picture, picture, pictures
 from .plots import learning_curves, moving_average, value_map
+from .rollouts import GreedyPath, greedy_path, greedy_rewards, snapshots
 
 __all__ = [
     "EXERCISES",
     "Exercise",
+    "GreedyPath",
     "Picture",
     "check",
+    "greedy_path",
+    "greedy_rewards",
     "learning_curves",
     "moving_average",
     "picture",
     "pictures",
+    "snapshots",
     "solution",
     "value_map",
 ]

@@ -75,7 +75,13 @@ def picture(
     else:
         raise ValueError(f"picture() draws a Simulation or a GridWorld, got {source!r}")
     svg = render_svg(
-        world, q, agent=state, trail=path, policy=policy, cell_size=cell_size, title=title,
+        world,
+        q,
+        agent=state,
+        trail=path,
+        policy=policy,
+        cell_size=cell_size,
+        title=title,
         values=values,
     )
     name = world.name or f"{world.cols}x{world.rows} world"

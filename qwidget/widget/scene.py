@@ -47,7 +47,13 @@ __all__ = [
     "value_layer",
     "overlay",
     "colour_scale",
+    "has_values",
     "brightness",
+    "triangle_rgb",
+    "heat_rgb",
+    "policy_arrows",
+    "Mark",
+    "marks",
     "pixel_to_cell",
     "default_cell_size",
 ]
@@ -78,6 +84,15 @@ FLOOR = 0.30  # brightness of the smallest non-zero value
 ZERO_BRIGHTNESS = 0.18  # "all-zero Q shows as dim cyan"
 
 
+def has_values(world: GridWorld) -> np.ndarray:
+    """The cells whose Q values are drawn: every cell the agent can stand on.
+
+    Walls and terminal cells are never left, and a pit in ``"restart"`` mode sends the agent
+    back to the start, so none of them ever has Q values of its own.
+    """
+    return ~(world.wall | world.terminal | world.pits)
+
+
 def colour_scale(world: GridWorld, q: np.ndarray) -> float:
     """The magnitude shown at full brightness: 1, 2 or 5 × 10^k, at least the largest reward."""
     rewards = world.rewards
@@ -101,6 +116,25 @@ def brightness(values: np.ndarray, scale: float) -> np.ndarray:
 def _mix(base: np.ndarray, colour: np.ndarray, amount: np.ndarray) -> np.ndarray:
     amount = np.asarray(amount, dtype=float)[..., None]
     return np.rint(base * (1.0 - amount) + colour * amount).astype(np.uint8)
+
+
+def triangle_rgb(values: np.ndarray, scale: float) -> np.ndarray:
+    """The triangle colour of each Q value: cyan above zero, magenta below, dim cyan at zero.
+
+    Returns a ``uint8`` array with one more axis (RGB) than ``values``; the legend uses it
+    too, so its swatches are the colours on the grid.
+    """
+    values = np.asarray(values, dtype=float)
+    shine = np.where(values == 0.0, ZERO_BRIGHTNESS, brightness(values, scale))
+    hue = np.where(values[..., None] < 0, MAGENTA, CYAN)
+    return _mix(TRIANGLE_BASE, hue, shine)
+
+
+def heat_rgb(base_rgb: np.ndarray, best: np.ndarray, scale: float) -> np.ndarray:
+    """The heatmap colour: ``base_rgb`` tinted green for a positive best Q, red for a negative."""
+    best = np.asarray(best, dtype=float)
+    tint = np.where(best[..., None] >= 0, GREEN, RED)
+    return _mix(np.asarray(base_rgb, dtype=float), tint, 0.65 * brightness(best, scale))
 
 
 @dataclass(frozen=True)
@@ -194,7 +228,7 @@ class ValueLayer:
     Attributes
     ----------
     states : numpy.ndarray
-        The cells included (open cells only: walls and terminal cells have no Q to show).
+        The cells included (only cells with Q values of their own, see ``has_values``).
     origins : numpy.ndarray
         ``(n, 2)`` top-left of each included cell.
     heat_rgb : numpy.ndarray
@@ -224,7 +258,7 @@ def value_layer(
     states: np.ndarray | None = None,
 ) -> ValueLayer:
     """Heatmap and triangles for ``states`` (all open cells by default)."""
-    open_cells = ~(world.wall | world.terminal)
+    open_cells = has_values(world)
     if states is None:
         states = np.flatnonzero(open_cells)
     else:
@@ -235,21 +269,14 @@ def value_layer(
 
     best = values.max(axis=1) if len(states) else np.zeros(0)
     base = np.array([CELL_RGB[Cell(int(k))] for k in world.cells.ravel()[states]], dtype=float)
-    base = base.reshape(-1, 3)
-    tint = np.where(best[:, None] >= 0, GREEN, RED)
-    heat = _mix(base, tint, 0.65 * brightness(best, scale))
-
-    shine = brightness(values, scale)
-    hue = np.where(values[..., None] < 0, MAGENTA, CYAN)
-    shine = np.where(values == 0.0, ZERO_BRIGHTNESS, shine)
-    triangle_rgb = _mix(TRIANGLE_BASE, hue, shine).reshape(-1, 3)
+    heat = heat_rgb(base.reshape(-1, 3), best, scale)
     return ValueLayer(
         states=states,
         origins=grid.origins[states],
         size=grid.cell_size,
         heat_rgb=heat,
         triangles=grid.triangles[states].reshape(-1, 3, 2),
-        triangle_rgb=triangle_rgb,
+        triangle_rgb=triangle_rgb(values, scale).reshape(-1, 3),
         scale=scale,
     )
 
@@ -276,30 +303,77 @@ def overlay(
     Where several actions tie for the best Q every one of them gets an arrow; a cell whose
     four values are all equal (untouched) gets none.
     """
-    arrows = np.zeros((0, 3, 2), dtype=np.float32)
-    if q is not None:
-        open_cells = ~(world.wall | world.terminal)
-        best = q == q.max(axis=1, keepdims=True)
-        decided = open_cells & ~best.all(axis=1)
-        states, actions = np.nonzero(best & decided[:, None])
-        centres = grid.centres[states]
-        size = grid.cell_size
-        moves = np.array(MOVES, dtype=np.float32)[actions]
-        across = moves[:, ::-1] * np.array([-1, 1], dtype=np.float32)
-        arrows = np.stack(
-            [
-                centres + moves * 0.30 * size,
-                centres - moves * 0.02 * size + across * 0.09 * size,
-                centres - moves * 0.02 * size - across * 0.09 * size,
-            ],
-            axis=1,
-        ).astype(np.float32)
+    arrows = np.zeros((0, 3, 2), dtype=np.float32) if q is None else policy_arrows(world, grid, q)
     trail = np.asarray(list(trail), dtype=np.intp)
     path = grid.centres[trail] if trail.size else np.zeros((0, 2), dtype=np.float32)
     position = None
     if agent is not None:
         position = (float(grid.centres[agent, 0]), float(grid.centres[agent, 1]))
     return Overlay(arrows=arrows, trail=path, agent=position, radius=0.30 * grid.cell_size)
+
+
+def policy_arrows(
+    world: GridWorld, grid: Layout, q: np.ndarray, states: np.ndarray | None = None
+) -> np.ndarray:
+    """``(m, 3, 2)`` float32 small triangles, one per best action of each of ``states``.
+
+    ``states`` defaults to every cell; closed cells and cells whose four values are all equal
+    (untouched) get none, and tied best actions get one arrow each.
+    """
+    open_cells = has_values(world)
+    best = q == q.max(axis=1, keepdims=True)
+    decided = open_cells & ~best.all(axis=1)
+    if states is not None:
+        chosen = np.zeros(world.n_states, dtype=bool)
+        chosen[np.asarray(states, dtype=np.intp)] = True
+        decided &= chosen
+    states, actions = np.nonzero(best & decided[:, None])
+    centres = grid.centres[states]
+    size = grid.cell_size
+    moves = np.array(MOVES, dtype=np.float32)[actions].reshape(-1, 2)
+    across = moves[:, ::-1] * np.array([-1, 1], dtype=np.float32)
+    return np.stack(
+        [
+            centres + moves * 0.30 * size,
+            centres - moves * 0.02 * size + across * 0.09 * size,
+            centres - moves * 0.02 * size - across * 0.09 * size,
+        ],
+        axis=1,
+    ).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A glyph to print: its centre, its font size in pixels and the glyph itself."""
+
+    x: float
+    y: float
+    size: float
+    glyph: str
+
+
+def marks(world: GridWorld, grid: Layout) -> tuple[Mark, ...]:
+    """Where each cell's glyph goes on a canvas.
+
+    Walls, pits and goals have no triangles, so their glyph is large and centred; the start
+    is an open cell whose triangles must stay visible, so its glyph is small and sits in the
+    top-left corner, the one place no triangle reaches.
+    """
+    size = grid.cell_size
+    out = []
+    for (x, y), kind in zip(grid.origins, world.cells.ravel(), strict=True):
+        kind = Cell(int(kind))
+        if kind not in CELL_GLYPHS:
+            continue
+        if kind == Cell.START:
+            out.append(
+                Mark(float(x) + 0.16 * size, float(y) + 0.16 * size, 0.22 * size, CELL_GLYPHS[kind])
+            )
+        else:
+            out.append(
+                Mark(float(x) + size / 2, float(y) + size / 2, 0.5 * size, CELL_GLYPHS[kind])
+            )
+    return tuple(out)
 
 
 def default_cell_size(world: GridWorld, target: int = 480) -> int:

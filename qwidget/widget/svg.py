@@ -64,7 +64,9 @@ def render_svg(
     layer = scene.value_layer(world, q, grid)
     top = scene.overlay(world, grid, agent, trail, q if policy else None)
     caption = 24 if title else 0
-    legend = 22
+    # Two legend lines, their font shrunk on narrow grids so they always fit.
+    font = min(11.0, grid.width / 26)
+    legend = int(2.6 * font) + 6
     width, height = grid.width, grid.height + caption + legend
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
@@ -78,21 +80,28 @@ def render_svg(
         )
     out.append(f'<g transform="translate(0,{caption})">')
     for (x, y), rgb in zip(cells.origins, cells.rgb, strict=True):
-        out.append(f'<rect x="{x:.0f}" y="{y:.0f}" width="{size}" height="{size}" fill="{_hex(rgb)}"/>')
+        out.append(
+            f'<rect x="{x:.0f}" y="{y:.0f}" width="{size}" height="{size}" fill="{_hex(rgb)}"/>'
+        )
     for (x, y), rgb in zip(layer.origins, layer.heat_rgb, strict=True):
-        out.append(f'<rect x="{x:.0f}" y="{y:.0f}" width="{size}" height="{size}" fill="{_hex(rgb)}"/>')
+        out.append(
+            f'<rect x="{x:.0f}" y="{y:.0f}" width="{size}" height="{size}" fill="{_hex(rgb)}"/>'
+        )
     for corners, rgb in zip(layer.triangles, layer.triangle_rgb, strict=True):
         out.append(f'<polygon points="{_points(corners)}" fill="{_hex(rgb)}"/>')
     line = _hex(scene.GRID_LINE_RGB)
     for col in range(world.cols + 1):
-        out.append(f'<line x1="{col * size}" y1="0" x2="{col * size}" y2="{grid.height}" stroke="{line}"/>')
-    for row in range(world.rows + 1):
-        out.append(f'<line x1="0" y1="{row * size}" x2="{grid.width}" y2="{row * size}" stroke="{line}"/>')
-    glyph_size = 0.5 * size
-    for x, y, glyph in cells.glyphs:
         out.append(
-            f'<text x="{x:.1f}" y="{y:.1f}" font-size="{glyph_size:.0f}" text-anchor="middle" '
-            f'dominant-baseline="central">{glyph}</text>'
+            f'<line x1="{col * size}" y1="0" x2="{col * size}" y2="{grid.height}" stroke="{line}"/>'
+        )
+    for row in range(world.rows + 1):
+        out.append(
+            f'<line x1="0" y1="{row * size}" x2="{grid.width}" y2="{row * size}" stroke="{line}"/>'
+        )
+    for mark in scene.marks(world, grid):
+        out.append(
+            f'<text x="{mark.x:.1f}" y="{mark.y:.1f}" font-size="{mark.size:.0f}" '
+            f'text-anchor="middle" dominant-baseline="central">{mark.glyph}</text>'
         )
     if values:
         for state, (x, y) in zip(layer.states, layer.origins, strict=True):
@@ -117,9 +126,12 @@ def render_svg(
         )
     out.append("</g>")
     out.append(
-        f'<text x="4" y="{height - 7}" fill="#aab0c0" font-size="11">'
-        f"▲ cyan Q&gt;0 · magenta Q&lt;0 · log brightness, full at |Q| = {layer.scale:g}"
-        f" · cell: best Q</text>"
+        f'<text x="4" y="{height - 1.5 * font - 4:.1f}" fill="#aab0c0" font-size="{font:.1f}">'
+        f"▲ cyan: Q &gt; 0 · magenta: Q &lt; 0 · background: best Q</text>"
+    )
+    out.append(
+        f'<text x="4" y="{height - 4:.1f}" fill="#aab0c0" font-size="{font:.1f}">'
+        f"brightness ∝ log(1 + |Q|/0.1), full at |Q| = {layer.scale:g}</text>"
     )
     out.append("</svg>")
     return "\n".join(out)

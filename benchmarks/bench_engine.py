@@ -1,0 +1,189 @@
+"""The engine's fast paths against the loops a user would otherwise write.
+
+Measured, each as a rate and as a ratio to a baseline timed in the same rounds:
+
+- ``Simulation.train``: the widget's "Train N episodes" (1000 episodes of CliffWalking).
+- ``Simulation.step()``: one step at a time with its full ``StepRecord``.
+- ``train_batch`` with 1000 runs, Q-learning and Sarsa, in agent-steps per second.
+- Sutton & Barto's cliff experiment: 500 episodes × 100 runs, Sarsa and Q-learning.
+
+Run with ``python -m benchmarks.bench_engine`` (or everything with ``python -m benchmarks``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import qwidget as qw
+
+from . import baselines
+from .harness import REPEATS, Row, cpu_seconds, header, median, paired_ratio, rate, rounds, table
+
+ALPHA, GAMMA, EPSILON = baselines.ALPHA, baselines.GAMMA, baselines.EPSILON
+TRAIN_EPISODES = 1000
+STEP_COUNT = 20_000
+BATCH_RUNS, BATCH_EPISODES = 1000, 100
+EXPERIMENT_RUNS, EXPERIMENT_EPISODES = 100, 500
+
+TARGETS = {
+    "train": 30.0,  # × the Gymnasium loop
+    "step": 3.0,
+    "batch": 150.0,
+    "experiment": 2.0,  # seconds, both methods
+}
+
+
+def cliff_simulation(method: str = "q-learning", seed: int = 0) -> qw.Simulation:
+    world = qw.presets.load("CliffWalking")
+    learner = qw.QLearner(
+        world.n_states, alpha=ALPHA, gamma=GAMMA, epsilon=EPSILON, method=method, seed=seed
+    )
+    return qw.Simulation(world, learner, max_steps=baselines.MAX_STEPS)
+
+
+def train_steps(method: str = "q-learning") -> int:
+    sim = cliff_simulation(method)
+    sim.train(TRAIN_EPISODES)
+    return sim.total_steps
+
+
+def single_steps() -> int:
+    sim = cliff_simulation()
+    step = sim.step
+    for _ in range(STEP_COUNT):
+        step()
+    return STEP_COUNT
+
+
+def batch_steps(method: str, runs: int = BATCH_RUNS, episodes: int = BATCH_EPISODES) -> int:
+    result = qw.train_batch(
+        qw.presets.load("CliffWalking"),
+        runs=runs,
+        episodes=episodes,
+        method=method,
+        alpha=ALPHA,
+        gamma=GAMMA,
+        epsilon=EPSILON,
+        max_steps=baselines.MAX_STEPS,
+        seed=0,
+    )
+    return int(result.episode_lengths.sum())
+
+
+def sutton_barto_cliff() -> dict[str, float]:
+    """Example 6.6: mean reward of the last 100 episodes, Sarsa and Q-learning."""
+    world = qw.presets.load("CliffWalking")
+    means = {}
+    for method in ("sarsa", "q-learning"):
+        result = qw.train_batch(
+            world,
+            runs=EXPERIMENT_RUNS,
+            episodes=EXPERIMENT_EPISODES,
+            method=method,
+            alpha=ALPHA,
+            gamma=GAMMA,
+            epsilon=EPSILON,
+            max_steps=100_000,  # no time limit in the book
+            seed=0,
+        )
+        means[method] = float(result.mean_rewards()[-100:].mean())
+    return means
+
+
+def single_agent_rows() -> list[Row]:
+    have_gym = baselines.gymnasium_available()
+    contenders = {
+        "plain": lambda: baselines.plain_python_loop(200_000),
+        "train": train_steps,
+        "step": single_steps,
+    }
+    if have_gym:
+        contenders["gym"] = lambda: baselines.gymnasium_loop(20_000)
+    rates = rounds(contenders)
+    gym = median(rates["gym"]) if have_gym else None
+    gym_text = f"gymnasium loop {rate(gym, 'steps')}" if have_gym else "gymnasium not installed"
+    plain_text = f"plain-Python loop {rate(median(rates['plain']), 'steps')}"
+
+    rows = []
+    for key, label, target in (
+        ("train", f"Simulation.train({TRAIN_EPISODES}), Q-learning", TARGETS["train"]),
+        ("step", "Simulation.step() with full records", TARGETS["step"]),
+    ):
+        ours = rate(median(rates[key]), "steps")
+        if have_gym:
+            ratio = paired_ratio(rates[key], rates["gym"])
+            rows.append(Row(label, ours, gym_text, f"{ratio:.1f}×", f"≥ {target:g}×", ratio >= target))
+        else:
+            rows.append(Row(label, ours, gym_text))
+        ratio = paired_ratio(rates[key], rates["plain"])
+        rows.append(Row("", "", plain_text, f"{ratio:.2f}×"))
+    return rows
+
+
+def batch_rows() -> list[Row]:
+    have_gym = baselines.gymnasium_available()
+    rows = []
+    for method in ("q-learning", "sarsa"):
+        contenders = {"batch": lambda method=method: batch_steps(method)}
+        if have_gym:
+            contenders["gym"] = lambda method=method: baselines.gymnasium_loop(20_000, method)
+        if method == "q-learning":
+            contenders["lockstep"] = lambda: baselines.numpy_lockstep(BATCH_RUNS, 200)
+        rates = rounds(contenders)
+        label = f"train_batch, {BATCH_RUNS} runs, {method}"
+        ours = rate(median(rates["batch"]), "agent-steps")
+        if have_gym:
+            ratio = paired_ratio(rates["batch"], rates["gym"])
+            gym_text = f"gymnasium {method} loop {rate(median(rates['gym']), 'steps')}"
+            target = TARGETS["batch"]
+            rows.append(Row(label, ours, gym_text, f"{ratio:.0f}×", f"≥ {target:g}×", ratio >= target))
+        else:
+            rows.append(Row(label, ours, "gymnasium not installed"))
+        if "lockstep" in rates:
+            ratio = paired_ratio(rates["batch"], rates["lockstep"])
+            lockstep = f"numpy lock-step {rate(median(rates['lockstep']), 'agent-steps')}"
+            rows.append(Row("", "", lockstep, f"{ratio:.2f}×"))
+    return rows
+
+
+def experiment_rows() -> list[Row]:
+    cpu, wall, means = [], [], None
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        seconds, means = cpu_seconds(sutton_barto_cliff)
+        wall.append(time.perf_counter() - start)
+        cpu.append(seconds)
+    bound = TARGETS["experiment"]
+    label = (
+        f"S&B cliff: {EXPERIMENT_EPISODES} ep × {EXPERIMENT_RUNS} runs × 2 methods"
+    )
+    return [
+        Row(label, f"{median(cpu):.2f} s CPU", "", "", f"< {bound:g} s", median(cpu) < bound),
+        Row("", f"{median(wall):.2f} s wall", "", "", "", None),
+        Row(
+            "  mean reward, last 100 episodes",
+            f"Sarsa {means['sarsa']:.1f}, Q {means['q-learning']:.1f}",
+            "book: Sarsa ≈ -25, Q-learning ≈ -50",
+        ),
+    ]
+
+
+def run() -> None:
+    """Print the engine table (without the header)."""
+    print("## engine: CliffWalking, α 0.5, γ 1, ε 0.1, time limit 1000 steps")
+    if not baselines.gymnasium_available():
+        print("gymnasium is not installed: its baseline is skipped (pip install gymnasium)")
+    rows = single_agent_rows()
+    rows += batch_rows()
+    rows += experiment_rows()
+    print(table(rows))
+
+
+def main() -> None:
+    print(header("qwidget engine benchmark"))
+    print()
+    run()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,421 @@
+"""The glass-box panels as text: statistics, action choice, Q update, log, hover, legend.
+
+Every function here is pure: engine records in, a small HTML string out, so the panels can be
+tested without a browser and the widget only assigns strings to ``widgets.HTML`` values. The
+numbers are the engine's own (``Choice``, ``Update``, ``StepRecord``); nothing is recomputed.
+``curve_geometry`` turns the episode rewards into the learning curve's polylines.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from html import escape
+from pathlib import Path
+
+import numpy as np
+
+from ..engine.agents import METHODS, Choice, Update
+from ..engine.simulation import AVERAGE_WINDOW, Simulation, StepRecord
+from ..engine.world import Action, Cell, GridWorld
+from . import scene
+
+__all__ = [
+    "CSS",
+    "ARROWS",
+    "number",
+    "stats_html",
+    "choice_html",
+    "update_html",
+    "log_html",
+    "hover_html",
+    "legend_html",
+    "formula_html",
+    "status_html",
+    "curve_geometry",
+    "CurveGeometry",
+    "CURVE_WINDOW",
+]
+
+ARROWS = {Action.UP: "↑", Action.DOWN: "↓", Action.LEFT: "←", Action.RIGHT: "→"}
+#: Episodes the learning curve's moving average spans.
+CURVE_WINDOW = 10
+LOG_LINES = 12
+
+#: The bootstrap term of each update rule, as the formula line and the Q-update panel name it.
+BOOTSTRAP = {
+    "q-learning": "max<sub>a'</sub> Q(s',a')",
+    "sarsa": "Q(s',a')",
+    "expected-sarsa": "E<sub>π</sub>[Q(s',·)]",
+    "double-q": "Q<sub>B</sub>(s', argmax<sub>a'</sub> Q<sub>A</sub>(s',a'))",
+}
+
+#: The widget's style sheet (``widget.css`` beside this module), scoped to ``.qw-root``.
+CSS = (Path(__file__).with_name("widget.css")).read_text(encoding="utf-8")
+
+
+def number(value: float, digits: int = 3) -> str:
+    """``value`` with ``digits`` decimals, never as ``-0.000``."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and not any(c in "123456789" for c in text) else text
+
+
+def _signed(value: float, digits: int = 3) -> str:
+    text = number(value, digits)
+    if value > 0 and text != number(0.0, digits):
+        return f'<span class="qw-pos">{text}</span>'
+    if value < 0 and text != number(0.0, digits):
+        return f'<span class="qw-neg">{text}</span>'
+    return text
+
+
+def _reward(value: float) -> str:
+    return f"{value:g}"
+
+
+def _cell(position: tuple[int, int]) -> str:
+    return f"({position[0]},{position[1]})"
+
+
+def _action(action: int) -> str:
+    action = Action(action)
+    return f"{action.name} {ARROWS[action]}"
+
+
+def _card(title: str, body: str) -> str:
+    return f'<div class="qw-h">{title}</div>{body}'
+
+
+def stats_html(sim: Simulation) -> str:
+    """Episode, step, episode reward and average reward, with ε and totals beneath."""
+    rewards = sim.episode_rewards
+    window = min(AVERAGE_WINDOW, len(rewards))
+    average = f"{sim.average_reward():.1f}" if len(rewards) else "–"
+    tiles = [
+        ("Episode", f"{sim.episode}"),
+        ("Step", f"{sim.step_in_episode}"),
+        ("Ep. reward", f"{sim.episode_reward:g}"),
+        (f"Avg of last {window}" if window else "Avg reward", average),
+    ]
+    cells = "".join(
+        f'<div class="qw-tile"><b class="qw-num qw-stat-{i}">{escape(v)}</b>'
+        f"<span>{escape(k)}</span></div>"
+        for i, (k, v) in enumerate(tiles)
+    )
+    last = "–"
+    if len(rewards):
+        last = f"{rewards[-1]:g} in {int(sim.episode_lengths[-1])} steps"
+    learner = sim.learner
+    extra = (
+        f'<div class="qw-muted" style="margin-top:5px">ε now <span class="qw-num">'
+        f'{learner.epsilon:.3f}</span> · steps in all <span class="qw-num">{sim.total_steps}'
+        f'</span> · last episode <span class="qw-num">{last}</span></div>'
+    )
+    return _card("📊 Statistics", f'<div class="qw-tiles">{cells}</div>{extra}')
+
+
+def _q_row(values: Iterable[float], best: Iterable[int] = (), taken: int | None = None) -> str:
+    best = set(best)
+    spans = []
+    for action, value in zip(Action, values, strict=True):
+        classes = []
+        if action in best:
+            classes.append("qw-best")
+        if action == taken:
+            classes.append("qw-taken")
+        cls = f' class="{" ".join(classes)}"' if classes else ""
+        spans.append(
+            f'<span{cls}>{ARROWS[action]} <span class="qw-num">{_signed(value)}</span></span>'
+        )
+    return f'<div class="qw-qrow">{"".join(spans)}</div>'
+
+
+def choice_html(record: StepRecord | None) -> str:
+    """How the last action was chosen: the roll against ε, explore or exploit, the Q compared."""
+    title = "🎲 Action determination"
+    if record is None:
+        body = (
+            '<div class="qw-muted">Run or Step to see how each action is chosen '
+            "(explore or exploit).</div>"
+        )
+        return _card(title, body)
+    choice: Choice = record.choice
+    name = _action(choice.action)
+    compare = "&lt;" if choice.explored else "≥"
+    verdict = "explore" if choice.explored else "exploit"
+    lines = [
+        f"In s = {_cell(record.position)} the agent rolled "
+        f'<span class="qw-num">{choice.roll:.3f}</span> {compare} ε = '
+        f'<span class="qw-num">{choice.epsilon:.3f}</span> → <b>{verdict}</b>.',
+        _q_row(choice.q_values, choice.greedy, choice.action),
+    ]
+    best = number(max(choice.q_values))
+    greedy = ", ".join(_action(a) for a in choice.greedy)
+    if choice.explored:
+        was = "also a best action" if choice.action in choice.greedy else "not the best action"
+        lines.append(f"A random action: <b>{name}</b> ({was}; the best Q is {best}).")
+    elif choice.tie:
+        lines.append(
+            f"Best Q = {best} is shared by {greedy}: the tie was broken at random → <b>{name}</b>."
+        )
+    else:
+        lines.append(f"The highest Q is {best} → <b>{name}</b>.")
+    return _card(title, "".join(f"<div>{line}</div>" for line in lines))
+
+
+def _bootstrap_label(update: Update) -> str:
+    if update.method == "double-q" and update.table == "B":
+        return "Q<sub>A</sub>(s', argmax<sub>a'</sub> Q<sub>B</sub>(s',a'))"
+    if update.method == "sarsa" and update.next_action is not None:
+        return f"Q(s',a'), a' = {ARROWS[Action(update.next_action)]}"
+    return BOOTSTRAP[update.method]
+
+
+def update_html(record: StepRecord | None) -> str:
+    """The last Q update: s, a, s', R, old Q, the bootstrap value, target, TD error, new Q."""
+    title = "🧮 Q-update calculation"
+    if record is None:
+        body = (
+            '<table class="qw-table">'
+            + "".join(
+                f"<tr><td>{label}</td><td class='qw-num'>–</td></tr>"
+                for label in (
+                    "State (s)",
+                    "Action (a)",
+                    "Next state (s')",
+                    "Reward (R)",
+                    "Old Q(s,a)",
+                    "max Q(s',a')",
+                    "TD target",
+                    "TD error",
+                    "New Q(s,a)",
+                )
+            )
+            + '</table><div class="qw-muted" style="margin-top:4px">Waiting for a step…</div>'
+        )
+        return _card(title, body)
+    update = record.update
+    future = _bootstrap_label(update)
+    terminal = " <span class='qw-muted'>(s' terminal: not used)</span>" if update.terminated else ""
+    table_note = f" <span class='qw-muted'>(table {update.table})</span>" if update.table else ""
+    rows = [
+        ("State (s)", _cell(record.position)),
+        ("Action (a)", _action(update.action)),
+        ("Next state (s')", _cell(record.next_position)),
+        ("Reward (R)", _reward(update.reward)),
+        (f"Old Q(s,a){table_note}", _signed(update.old_q)),
+        (f"{future}{terminal}", _signed(update.next_value)),
+        ("TD target [R + γ·future]", _signed(update.target)),
+        ("TD error [target − Q]", _signed(update.td_error)),
+        ("New Q(s,a)", f"<b>{_signed(update.new_q)}</b>"),
+    ]
+    table = "".join(f"<tr><td>{k}</td><td class='qw-num'>{v}</td></tr>" for k, v in rows)
+    if update.terminated:
+        bracket = f"{_reward(update.reward)} + {update.gamma:g} × 0 (terminal)"
+    else:
+        bracket = f"{_reward(update.reward)} + {update.gamma:g} × {number(update.next_value)}"
+    formula = (
+        f"Q(s,a) ← {number(update.old_q)} + {update.alpha:g} × [{bracket} − "
+        f"{number(update.old_q)}] = <b>{number(update.new_q)}</b>"
+    )
+    body = f'<table class="qw-table">{table}</table><div class="qw-formula">{formula}</div>'
+    return _card(title, body)
+
+
+def log_line(record: StepRecord) -> str:
+    """One step as a short line: where, which way, where to, the reward and the new Q."""
+    how = "explore" if record.choice.explored else "exploit"
+    end = ""
+    if record.terminated:
+        end = " 🏆" if record.reward > 0 else " 💀"
+    elif record.truncated:
+        end = " ⏱"
+    return (
+        f"{record.episode}:{record.step:<3d} {_cell(record.position)} "
+        f"{ARROWS[Action(record.action)]} {_cell(record.next_position)}  "
+        f"R {_reward(record.reward):>4}  {how}  Q={number(record.update.new_q)}{end}"
+    )
+
+
+def log_html(records: Iterable[StepRecord], lines: int = LOG_LINES) -> str:
+    """The last ``lines`` steps, newest first."""
+    recent = list(records)[-lines:][::-1]
+    if not recent:
+        body = '<div class="qw-muted">No steps yet: Run or Step.</div>'
+    else:
+        body = "".join(f"<div>{escape(log_line(r))}</div>" for r in recent)
+    title = '📝 Action log <span class="qw-muted">· episode:step, newest first</span>'
+    return _card(title, f'<div class="qw-log">{body}</div>')
+
+
+def hover_html(world: GridWorld, q: np.ndarray, cell: tuple[int, int] | None) -> str:
+    """The four exact Q values of the hovered cell and its best action."""
+    if cell is None:
+        return '<span class="qw-muted">Hover over a cell to read its four Q values.</span>'
+    x, y = cell
+    kind = world.cell(x, y)
+    state = world.state_of(x, y)
+    head = f"<b>Cell ({x},{y})</b>"
+    if kind == Cell.WALL:
+        return f"{head}: wall {scene.CELL_GLYPHS[kind]}, the agent cannot enter it."
+    if world.is_terminal(state):
+        glyph = scene.CELL_GLYPHS[kind]
+        return f"{head}: {kind.name.lower()} {glyph}, terminal: its Q stays 0."
+    row = q[state]
+    values = " ".join(
+        f'{ARROWS[a]} <span class="qw-num">{_signed(row[a], 2)}</span>' for a in Action
+    )
+    best = np.flatnonzero(row == row.max())
+    if len(best) == len(row):
+        verdict = "no best action yet (all equal)"
+    else:
+        names = "/".join(Action(int(a)).name for a in best)
+        verdict = f"best {names}"
+    return f"{head}: {values} · {verdict}"
+
+
+def _triangle_svg(rgb) -> str:
+    r, g, b = (int(v) for v in rgb)
+    return (
+        '<svg width="16" height="12" viewBox="0 0 16 12" style="vertical-align:-1px">'
+        f'<polygon points="8,0 16,12 0,12" fill="rgb({r},{g},{b})"/></svg>'
+    )
+
+
+def legend_html(scale: float) -> str:
+    """What the cells and colours mean, with swatches computed by the scene's own functions."""
+    names = {
+        Cell.START: "Start",
+        Cell.EMPTY: "Empty",
+        Cell.WALL: "Wall",
+        Cell.PIT: "Pit",
+        Cell.GOAL: "Goal",
+    }
+    items = []
+    for kind, label in names.items():
+        r, g, b = scene.CELL_RGB[kind]
+        glyph = scene.CELL_GLYPHS.get(kind, "")
+        items.append(
+            f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b})"></span>'
+            f"{label} {glyph}</span>"
+        )
+    r, g, b = scene.TRAIL_RGB
+    items.append(f"<span>Agent {scene.AGENT_GLYPH}</span>")
+    items.append(
+        f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b});height:4px;'
+        f'vertical-align:3px"></span>Path this episode</span>'
+    )
+    items.append("<span>▲ white: greedy policy</span>")
+    samples = [-scale, -scale / 10, -1.0, -0.1, 0.0, 0.1, 1.0, scale / 10, scale]
+    colours = scene.triangle_rgb(np.array(samples), scale)
+    swatches = "".join(
+        f"<div>{_triangle_svg(rgb)}<br>{value:+g}</div>".replace("+0<", "0<")
+        for value, rgb in zip(samples, colours, strict=True)
+    )
+    green = scene.heat_rgb(np.array(scene.CELL_RGB[Cell.EMPTY]), np.array(scale), scale)
+    red = scene.heat_rgb(np.array(scene.CELL_RGB[Cell.EMPTY]), np.array(-scale), scale)
+    heat = (
+        f'<span class="qw-swatch" style="background:rgb{tuple(int(v) for v in green)}"></span>'
+        f'max Q &gt; 0 <span class="qw-swatch" style="background:rgb'
+        f'{tuple(int(v) for v in red)};margin-left:8px"></span>max Q &lt; 0'
+    )
+    text = (
+        f'<div class="qw-muted" style="margin-top:3px">Triangles: one per action, '
+        f'<span class="qw-pos">cyan Q &gt; 0</span>, <span class="qw-neg">magenta Q &lt; 0</span>, '
+        f"dim cyan Q = 0. Brightness grows with log(1 + |Q|/0.1), full at |Q| = {scale:g}, "
+        f"so -0.1 stays visible beside +90. Background: {heat}.</div>"
+    )
+    return (
+        f'<div class="qw-legend">{"".join(items)}</div><div class="qw-scale">{swatches}</div>{text}'
+    )
+
+
+def formula_html(method: str) -> str:
+    """The update rule of ``method`` as one line."""
+    future = BOOTSTRAP[method]
+    label = METHODS[method]
+    return (
+        f'<div class="qw-formula">{escape(label)}: Q(s,a) ← Q(s,a) + α · '
+        f"[R + γ · {future} − Q(s,a)]</div>"
+    )
+
+
+def status_html(message: str = "", warn: bool = False) -> str:
+    """The status line under the controls."""
+    if not message:
+        return (
+            '<span class="qw-muted">Click cells to edit them with the chosen tool; the start '
+            "🚀 cannot be changed.</span>"
+        )
+    cls = "qw-warn" if warn else ""
+    return f'<span class="{cls}">{escape(message)}</span>'
+
+
+@dataclass(frozen=True)
+class CurveGeometry:
+    """The learning curve's polylines in canvas pixels, and the numbers its labels print.
+
+    Attributes
+    ----------
+    raw, mean : numpy.ndarray
+        ``(k, 2)`` float32 points: each episode's reward (averaged per pixel column when there
+        are more episodes than columns) and the moving average.
+    zero : float or None
+        The y pixel of reward 0, if it is inside the plotted range.
+    low, high : float
+        The reward range plotted.
+    episodes : int
+        How many episodes the curve covers.
+    """
+
+    raw: np.ndarray
+    mean: np.ndarray
+    zero: float | None
+    low: float
+    high: float
+    episodes: int
+
+
+def curve_geometry(
+    rewards: np.ndarray,
+    box: tuple[float, float, float, float],
+    window: int = CURVE_WINDOW,
+) -> CurveGeometry:
+    """Place ``rewards`` (one per episode) in ``box`` = (left, top, width, height) pixels."""
+    rewards = np.asarray(rewards, dtype=float)
+    left, top, width, height = box
+    n = len(rewards)
+    if n == 0:
+        empty = np.zeros((0, 2), dtype=np.float32)
+        return CurveGeometry(empty, empty, None, 0.0, 0.0, 0)
+    kernel = min(window, n)
+    cumulative = np.concatenate([[0.0], np.cumsum(rewards)])
+    counts = np.minimum(np.arange(1, n + 1), kernel)
+    mean = (cumulative[1:] - cumulative[np.arange(1, n + 1) - counts]) / counts
+    columns = int(max(1, width))
+    if n > columns:
+        # One point per pixel column: the mean of the episodes that fall into it.
+        edges = np.linspace(0, n, columns + 1).astype(int)
+        sums = np.add.reduceat(rewards, edges[:-1])
+        raw = sums / np.diff(edges)
+        mean = mean[edges[1:] - 1]
+        xs = left + np.arange(columns) * (width / max(1, columns - 1))
+    else:
+        raw = rewards
+        xs = left + np.arange(n) * (width / max(1, n - 1)) if n > 1 else np.array([left])
+    low, high = float(min(raw.min(), mean.min(), 0.0)), float(max(raw.max(), mean.max(), 0.0))
+    if high - low < 1e-9:
+        high = low + 1.0
+
+    def to_y(values: np.ndarray) -> np.ndarray:
+        return top + height * (high - values) / (high - low)
+
+    zero = float(to_y(np.array(0.0))) if low <= 0.0 <= high else None
+    return CurveGeometry(
+        raw=np.stack([xs, to_y(raw)], axis=1).astype(np.float32),
+        mean=np.stack([xs, to_y(mean)], axis=1).astype(np.float32),
+        zero=zero,
+        low=low,
+        high=high,
+        episodes=n,
+    )

@@ -1,0 +1,156 @@
+"""The painter: batched calls, one message per frame, and only what changed is sent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ipycanvas import canvas as ipycanvas_canvas
+
+import qwidget as qw
+from qwidget.widget.canvas import LAYERS, CurvePainter, GridPainter, GridView, frame
+
+
+def view(world, q=None, agent=None, **options) -> GridView:
+    q = np.zeros((world.n_states, 4)) if q is None else q
+    return GridView(world=world, q=q, agent=world.start if agent is None else agent, **options)
+
+
+def open_field(size: int) -> qw.GridWorld:
+    rows = ["S" + "." * (size - 1)] + ["." * size] * (size - 2) + ["." * (size - 1) + "G"]
+    return qw.GridWorld.from_text("\n".join(rows))
+
+
+def test_canvas_has_four_layers_and_a_fixed_css_size():
+    painter = GridPainter(qw.presets.load("Simple"), cell_size=60)
+    assert len(painter.canvas._canvases) == len(LAYERS) == 4
+    assert (painter.canvas.width, painter.canvas.height) == (301, 301)
+    assert (painter.canvas.layout.width, painter.canvas.layout.height) == ("301px", "301px")
+    assert painter.cell_at(61, 10) == (1, 0) and painter.cell_at(300.5, 10) is None
+
+
+def test_first_paint_draws_every_layer_in_one_message(sent):
+    world = qw.presets.load("Walls")
+    painter = GridPainter(world, cell_size=40)
+    sent.clear()
+    shown = painter.paint(view(world))
+    assert shown.cells and shown.full_values
+    assert shown.values == int(np.count_nonzero(qw.widget.scene.has_values(world)))
+    assert len(sent.messages) == 1
+    commands = sent.commands()
+    assert commands[0] == "switchCanvas"
+    assert commands.count("fillStyledRects") == 2  # cell colours, heatmap
+    assert commands.count("fillStyledPolygons") == 1  # every triangle at once
+    assert commands.count("fillText") == len(qw.widget.scene.marks(world, painter.grid)) + 1
+
+
+def test_nothing_changed_repaints_only_the_overlay(sent):
+    world = qw.presets.load("Simple")
+    painter = GridPainter(world, cell_size=40)
+    painter.paint(view(world))
+    sent.clear()
+    shown = painter.paint(view(world, trail=[0, 1, 2], agent=2))
+    assert not shown.cells and shown.values == 0 and not shown.full_values
+    assert "fillStyledRects" not in sent.commands()
+    assert "strokeLines" in sent.commands()
+
+
+def test_a_step_repaints_only_the_updated_cell(sent):
+    world = qw.presets.load("Simple")
+    painter = GridPainter(world, cell_size=40)
+    q = np.zeros((world.n_states, 4))
+    painter.paint(view(world, q))
+    q = q.copy()
+    q[7, 3] = -0.1
+    sent.clear()
+    shown = painter.paint(view(world, q, agent=8, trail=[0, 1, 2, 7, 8]))
+    assert shown.values == 1 and not shown.full_values and not shown.cells
+    assert len(sent.messages) == 1
+    # The value layer is not cleared: the opaque square covers the cell's old picture.
+    assert sent.commands().count("clear") == 1  # the overlay's
+
+
+def test_a_slow_step_costs_the_same_bytes_on_any_grid_size(sent):
+    costs = {}
+    for size in (5, 14):
+        world = open_field(size)
+        painter = GridPainter(world, cell_size=30)
+        q = np.zeros((world.n_states, 4))
+        q[0] = [-1, -1, -1, 50]  # keeps the scale at 100 for both steps
+        painter.paint(view(world, q))
+        q = q.copy()
+        q[1, 1] = -0.1
+        sent.clear()
+        painter.paint(view(world, q, agent=1, trail=[0, 1]))
+        costs[size] = sent.bytes
+        sent.clear()
+        painter.forget()
+        painter.paint(view(world, q, agent=1, trail=[0, 1]))
+        costs[f"full {size}"] = sent.bytes
+    assert costs[14] == pytest.approx(costs[5], rel=0.05)
+    assert costs["full 14"] > 4 * costs[14]
+
+
+def test_a_new_colour_scale_repaints_the_whole_value_layer(sent):
+    world = qw.presets.load("Simple")
+    painter = GridPainter(world, cell_size=40)
+    q = np.zeros((world.n_states, 4))
+    painter.paint(view(world, q))
+    q = q.copy()
+    q[3, 1] = 250.0  # beyond the rewards: the scale goes from 100 to 500
+    sent.clear()
+    shown = painter.paint(view(world, q))
+    assert shown.full_values and shown.scale == 500
+    assert sent.commands().count("clear") == 2  # the value layer and the overlay
+
+
+def test_an_edited_map_repaints_the_cells_and_a_new_size_resizes():
+    world = qw.presets.load("Simple")
+    painter = GridPainter(world, cell_size=40)
+    painter.paint(view(world))
+    edited = world.with_cell(2, 2, "wall")
+    assert painter.paint(view(edited)).cells
+    cliff = qw.presets.load("CliffWalking")
+    shown = painter.paint(view(cliff))
+    assert shown.cells and (painter.canvas.width, painter.canvas.height) == (481, 161)
+
+
+def test_policy_arrows_are_drawn_with_the_values(sent):
+    world = qw.presets.load("Simple")
+    painter = GridPainter(world, cell_size=40)
+    q = np.zeros((world.n_states, 4))
+    q[0] = [0, 1, 0, 0]
+    painter.paint(view(world, q))
+    sent.clear()
+    assert painter.paint(view(world, q, policy=True)).full_values
+    assert "fillPolygons" in sent.commands()
+
+
+def test_frame_recovers_when_drawing_raises(sent):
+    painter = GridPainter(qw.presets.load("Simple"), cell_size=40)
+    manager = ipycanvas_canvas._CANVAS_MANAGER
+    with pytest.raises(RuntimeError), frame(painter.canvas):
+        painter.canvas[0].fill_rect(0, 0, 5)
+        raise RuntimeError("boom")
+    assert manager._caching is False and manager._commands_cache == []
+    sent.clear()
+    painter.canvas[0].fill_rect(0, 0, 5)  # drawing outside a frame is sent at once again
+    assert sent.commands() == ["switchCanvas", "fillRect"]
+
+
+def test_every_frame_starts_with_a_switch_so_a_reloaded_page_can_draw(sent):
+    world = qw.presets.load("Simple")
+    painter = GridPainter(world, cell_size=40)
+    painter.paint(view(world))
+    sent.clear()
+    painter.paint(view(world, hover=(1, 1)))
+    assert sent.commands()[0] == "switchCanvas"
+    assert "strokeRect" in sent.commands()  # the hover highlight
+
+
+def test_curve_painter_sends_one_message(sent):
+    curve = CurvePainter(width=300, height=120)
+    for rewards in (np.array([]), np.array([-5.0]), np.linspace(-100, 90, 500)):
+        sent.clear()
+        curve.paint(rewards)
+        assert len(sent.messages) == 1
+    assert sent.commands().count("strokeLines") == 2
