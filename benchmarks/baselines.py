@@ -58,11 +58,19 @@ def gymnasium_available() -> bool:
     return True
 
 
-def gymnasium_loop(min_steps: int, method: str = "q-learning", seed: int = 0) -> int:
-    """Whole episodes of the typical Gymnasium loop until ``min_steps`` steps; returns steps."""
+def make_cliff_env():
+    """Gymnasium's cliff, with qwidget's time limit."""
     import gymnasium
 
-    env = gymnasium.make("CliffWalking-v1", max_episode_steps=MAX_STEPS)
+    return gymnasium.make("CliffWalking-v1", max_episode_steps=MAX_STEPS)
+
+
+def gymnasium_loop(min_steps: int, method: str = "q-learning", seed: int = 0, env=None) -> int:
+    """Whole episodes of the typical Gymnasium loop until ``min_steps`` steps; returns steps.
+
+    ``env`` is a fresh ``make_cliff_env()`` (made here if not given).
+    """
+    env = make_cliff_env() if env is None else env
     q = np.zeros((env.observation_space.n, env.action_space.n))
     rng = np.random.default_rng(seed)
     env.action_space.seed(seed)

@@ -16,7 +16,7 @@ import time
 
 import qwidget as qw
 
-from . import baselines
+from . import baselines, prototype_numba
 from .harness import REPEATS, Row, cpu_seconds, header, median, paired_ratio, rate, rounds, table
 
 ALPHA, GAMMA, EPSILON = baselines.ALPHA, baselines.GAMMA, baselines.EPSILON
@@ -41,25 +41,23 @@ def cliff_simulation(method: str = "q-learning", seed: int = 0) -> qw.Simulation
     return qw.Simulation(world, learner, max_steps=baselines.MAX_STEPS)
 
 
-def train_steps(method: str = "q-learning") -> int:
-    sim = cliff_simulation(method)
+def train_steps(sim: qw.Simulation) -> int:
     sim.train(TRAIN_EPISODES)
     return sim.total_steps
 
 
-def single_steps() -> int:
-    sim = cliff_simulation()
+def single_steps(sim: qw.Simulation) -> int:
     step = sim.step
     for _ in range(STEP_COUNT):
         step()
     return STEP_COUNT
 
 
-def batch_steps(method: str, runs: int = BATCH_RUNS, episodes: int = BATCH_EPISODES) -> int:
+def batch_steps(world: qw.GridWorld, method: str) -> int:
     result = qw.train_batch(
-        qw.presets.load("CliffWalking"),
-        runs=runs,
-        episodes=episodes,
+        world,
+        runs=BATCH_RUNS,
+        episodes=BATCH_EPISODES,
         method=method,
         alpha=ALPHA,
         gamma=GAMMA,
@@ -68,6 +66,14 @@ def batch_steps(method: str, runs: int = BATCH_RUNS, episodes: int = BATCH_EPISO
         seed=0,
     )
     return int(result.episode_lengths.sum())
+
+
+def gymnasium(min_steps: int, method: str = "q-learning") -> tuple:
+    """The Gymnasium loop as a contender: the environment is made outside the timing."""
+    return (
+        baselines.make_cliff_env,
+        lambda env: baselines.gymnasium_loop(min_steps, method, env=env),
+    )
 
 
 def sutton_barto_cliff() -> dict[str, float]:
@@ -94,55 +100,83 @@ def single_agent_rows() -> list[Row]:
     have_gym = baselines.gymnasium_available()
     contenders = {
         "plain": lambda: baselines.plain_python_loop(200_000),
-        "train": train_steps,
-        "step": single_steps,
+        "train": (cliff_simulation, train_steps),
+        "step": (cliff_simulation, single_steps),
     }
     if have_gym:
-        contenders["gym"] = lambda: baselines.gymnasium_loop(20_000)
+        contenders["gym"] = gymnasium(20_000)
+    if prototype_numba.available():
+        prototype_numba.check()  # compiles it outside the timing
+        contenders["numba"] = (cliff_simulation, numba_train_steps)
     rates = rounds(contenders)
-    gym = median(rates["gym"]) if have_gym else None
-    gym_text = f"gymnasium loop {rate(gym, 'steps')}" if have_gym else "gymnasium not installed"
+    gym_text = "gymnasium not installed"
+    if have_gym:
+        gym_text = f"gymnasium loop {rate(median(rates['gym']), 'steps')}"
     plain_text = f"plain-Python loop {rate(median(rates['plain']), 'steps')}"
 
     rows = []
     for key, label, target in (
         ("train", f"Simulation.train({TRAIN_EPISODES}), Q-learning", TARGETS["train"]),
         ("step", "Simulation.step() with full records", TARGETS["step"]),
+        ("numba", f"prototype: numba train({TRAIN_EPISODES})", TARGETS["train"]),
     ):
+        if key not in rates:
+            continue
         ours = rate(median(rates[key]), "steps")
         if have_gym:
             ratio = paired_ratio(rates[key], rates["gym"])
-            rows.append(Row(label, ours, gym_text, f"{ratio:.1f}×", f"≥ {target:g}×", ratio >= target))
+            rows.append(
+                Row(label, ours, gym_text, f"{ratio:.1f}×", f"≥ {target:g}×", ratio >= target)
+            )
         else:
             rows.append(Row(label, ours, gym_text))
         ratio = paired_ratio(rates[key], rates["plain"])
         rows.append(Row("", "", plain_text, f"{ratio:.2f}×"))
+    if not prototype_numba.available():
+        rows.append(Row("prototype: numba train", "numba not installed"))
     return rows
+
+
+def numba_train_steps(sim: qw.Simulation) -> int:
+    prototype_numba.train_numba(sim, TRAIN_EPISODES)
+    return sim.total_steps
 
 
 def batch_rows() -> list[Row]:
     have_gym = baselines.gymnasium_available()
+    world = qw.presets.load("CliffWalking")
     rows = []
     for method in ("q-learning", "sarsa"):
-        contenders = {"batch": lambda method=method: batch_steps(method)}
+        contenders = {"batch": lambda method=method: batch_steps(world, method)}
         if have_gym:
-            contenders["gym"] = lambda method=method: baselines.gymnasium_loop(20_000, method)
+            contenders["gym"] = gymnasium(20_000, method)
         if method == "q-learning":
             contenders["lockstep"] = lambda: baselines.numpy_lockstep(BATCH_RUNS, 200)
+        if prototype_numba.available():
+            contenders["numba"] = lambda method=method: prototype_numba.train_batch_numba(
+                world, BATCH_RUNS, BATCH_EPISODES, method, alpha=ALPHA, gamma=GAMMA, epsilon=EPSILON
+            )
         rates = rounds(contenders)
-        label = f"train_batch, {BATCH_RUNS} runs, {method}"
-        ours = rate(median(rates["batch"]), "agent-steps")
-        if have_gym:
-            ratio = paired_ratio(rates["batch"], rates["gym"])
-            gym_text = f"gymnasium {method} loop {rate(median(rates['gym']), 'steps')}"
-            target = TARGETS["batch"]
-            rows.append(Row(label, ours, gym_text, f"{ratio:.0f}×", f"≥ {target:g}×", ratio >= target))
-        else:
-            rows.append(Row(label, ours, "gymnasium not installed"))
-        if "lockstep" in rates:
-            ratio = paired_ratio(rates["batch"], rates["lockstep"])
-            lockstep = f"numpy lock-step {rate(median(rates['lockstep']), 'agent-steps')}"
-            rows.append(Row("", "", lockstep, f"{ratio:.2f}×"))
+        target = TARGETS["batch"]
+        for key, label in (
+            ("batch", f"train_batch, {BATCH_RUNS} runs × {BATCH_EPISODES} ep, {method}"),
+            ("numba", f"prototype: numba, {BATCH_RUNS} runs, {method}"),
+        ):
+            if key not in rates:
+                continue
+            ours = rate(median(rates[key]), "agent-steps")
+            if have_gym:
+                ratio = paired_ratio(rates[key], rates["gym"])
+                gym_text = f"gymnasium {method} loop {rate(median(rates['gym']), 'steps')}"
+                rows.append(
+                    Row(label, ours, gym_text, f"{ratio:.0f}×", f"≥ {target:g}×", ratio >= target)
+                )
+            else:
+                rows.append(Row(label, ours, "gymnasium not installed"))
+            if key == "batch" and "lockstep" in rates:
+                ratio = paired_ratio(rates["batch"], rates["lockstep"])
+                lockstep = f"numpy lock-step {rate(median(rates['lockstep']), 'agent-steps')}"
+                rows.append(Row("", "", lockstep, f"{ratio:.2f}×"))
     return rows
 
 
@@ -154,9 +188,7 @@ def experiment_rows() -> list[Row]:
         wall.append(time.perf_counter() - start)
         cpu.append(seconds)
     bound = TARGETS["experiment"]
-    label = (
-        f"S&B cliff: {EXPERIMENT_EPISODES} ep × {EXPERIMENT_RUNS} runs × 2 methods"
-    )
+    label = f"S&B cliff: {EXPERIMENT_EPISODES} ep × {EXPERIMENT_RUNS} runs × 2 methods"
     return [
         Row(label, f"{median(cpu):.2f} s CPU", "", "", f"< {bound:g} s", median(cpu) < bound),
         Row("", f"{median(wall):.2f} s wall", "", "", "", None),

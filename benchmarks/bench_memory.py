@@ -55,7 +55,13 @@ def run() -> None:
 
     rows = []
     for steps, held, episodes, trail in checkpoints:
-        label = "after warm-up" if steps == WARM_UP_STEPS else "at the end" if steps == TOTAL_STEPS else ""
+        label = (
+            "after warm-up"
+            if steps == WARM_UP_STEPS
+            else "at the end"
+            if steps == TOTAL_STEPS
+            else ""
+        )
         rows.append(
             Row(
                 f"{steps:>9,} steps {label}".rstrip(),

@@ -1,36 +1,450 @@
-"""Painting: a slot for the widget's drawing costs (the widget engineers' part).
+"""Painting: what one frame of the grid costs in Python and on the wire, with no browser.
 
-TODO (widget): measure, side by side with a naive one-call-per-shape painter as baseline,
+Measured on open ``n × n`` worlds (``S`` top left, ``G`` bottom right) built with
+``GridWorld.from_text``, with a seeded, varied Q table:
 
-- the Python time to build and send one full frame (every cell, four Q triangles each, the
-  heatmap, the overlay) at 10 × 10 and 20 × 20 cells; target well under the 16 ms of a
-  60 Hz frame, against the 100+ ms of one canvas call per shape;
-- the bytes one full frame sends to the browser, per cell (float32 geometry halves them);
-- the bytes per step while stepping slowly (only the changed cell and the overlay repaint).
+- the Python CPU time of one full frame of :class:`~qwidget.widget.canvas.GridPainter` (every
+  open cell's heatmap square and four Q triangles, and the overlay: what the widget sends per
+  frame at speed 0 and when the colour scale changes) at 5 × 5, 10 × 10 and 20 × 20, and how
+  it grows with the number of cells;
+- the bytes that frame sends, per cell;
+- the same frame painted by a naive painter, one ipycanvas call per shape (``fill_rect`` per
+  square, ``fill_polygon`` per triangle, a ``fill_style`` before each), as the baseline;
+- the first frame (all four layers: the map and its glyphs too), sent on display, reload and
+  map edits;
+- the bytes per step while stepping slowly (one paint per step after some training): only
+  the cell just left and the overlay are sent, so this should not grow with the grid.
 
-Until then it only reports whether the scene and canvas modules can be imported.
-Run with ``python -m benchmarks.bench_paint``.
+Bytes are what ipycanvas hands to its comm (the message's JSON content plus the command
+buffer and the array buffers), recorded by replacing the canvas manager's ``send``. Both
+painters batch their calls in one ``hold_canvas`` block, so the baseline shows the cost of
+one call per shape, not of one message per call.
+
+Run with ``python -m benchmarks.bench_paint`` (or ``python -m benchmarks paint``).
 """
 
 from __future__ import annotations
 
-import importlib
+import json
+import statistics
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 
-from .harness import header
+import numpy as np
 
-MODULES = ("qwidget.widget.scene", "qwidget.widget.canvas")
+import qwidget as qw
+
+from .harness import REPEATS, Row, header, median, paired_ratio, rounds, table
+
+SIZES = (5, 10, 20)
+TIME_TARGET_MS = 1.0  # per full frame at 20 × 20
+BYTES_TARGET = 130  # per cell, full frame at 20 × 20
+#: Frames painted per timed round: enough for ~50 ms of our painter, ~0.3 s of the naive one.
+FRAMES, NAIVE_FRAMES = 100, 4
+SLOW_STEPS = 300  # steps painted one by one for the bytes per step
+#: Episodes are cut at this many steps at every size, so the path the overlay redraws each
+#: step (8 B a point) has the same bound on every grid and only the painter's share varies.
+SLOW_MAX_STEPS = 50
+#: "Does not grow with the grid": bytes per slow step at 20 × 20 at most this × those at 5 × 5
+#: (the cell count grows 16 ×).
+FLAT_BOUND = 1.25
+
+
+def open_world(n: int) -> qw.GridWorld:
+    """An open ``n × n`` grid: start top left, goal bottom right, nothing else."""
+    rows = [["."] * n for _ in range(n)]
+    rows[0][0], rows[-1][-1] = "S", "G"
+    return qw.GridWorld.from_text("\n".join("".join(row) for row in rows))
+
+
+def varied_q(world: qw.GridWorld, seed: int = 0) -> np.ndarray:
+    """Seeded Q values of both signs and many magnitudes in every open cell (0 elsewhere)."""
+    rng = np.random.default_rng(seed)
+    q = rng.normal(0.0, 1.0, (world.n_states, 4)) * 10.0 ** rng.uniform(-2, 1.5, (world.n_states, 1))
+    q[~qw.widget.scene.has_values(world)] = 0.0
+    return q
+
+
+# -- recording what the canvas sends --------------------------------------------------------
+
+
+@dataclass
+class Recorder:
+    """The canvas messages sent while :func:`recording` is active."""
+
+    messages: list[tuple[dict, list]] = field(default_factory=list)
+
+    def clear(self) -> None:
+        self.messages.clear()
+
+    @property
+    def bytes(self) -> int:
+        """JSON content plus buffers (command buffer and arrays) of every message."""
+        return sum(message_bytes(content, buffers) for content, buffers in self.messages)
+
+    def bytes_by_canvas(self) -> dict[str, int]:
+        """The bytes of each command's JSON and arrays, by the model id of its canvas."""
+        from ipycanvas.canvas import COMMANDS
+
+        sizes: dict[str, int] = {}
+        for _, buffers in self.messages:
+            batch = json.loads(bytes(memoryview(buffers[0])))
+            if batch and isinstance(batch[0], int):
+                batch = [batch]
+            arrays = iter(buffers[1:])
+            current = "?"
+            for command in batch:
+                if command[0] == COMMANDS["switchCanvas"]:  # [id, ["IPY_MODEL_<model id>"]]
+                    current = str(command[1][0]).removeprefix("IPY_MODEL_")
+                count = command[2] if len(command) > 2 else 0
+                size = len(json.dumps(command)) + sum(
+                    memoryview(next(arrays)).nbytes for _ in range(count)
+                )
+                sizes[current] = sizes.get(current, 0) + size
+        return sizes
+
+
+def message_bytes(content: dict, buffers: list) -> int:
+    return len(json.dumps(content)) + sum(memoryview(b).nbytes for b in buffers)
+
+
+@contextmanager
+def recording() -> Iterator[Recorder]:
+    """Record what every ipycanvas canvas sends (they share one manager); nothing is sent."""
+    from ipycanvas import canvas as ipycanvas_canvas
+
+    manager = ipycanvas_canvas._CANVAS_MANAGER
+    record = Recorder()
+    manager.send = lambda content, buffers=None: record.messages.append(
+        (content, list(buffers or []))
+    )
+    try:
+        yield record
+    finally:
+        del manager.send  # the instance attribute hid the class's method
+
+
+# -- the baseline ---------------------------------------------------------------------------
+
+
+class NaivePainter:
+    """The same picture with one ipycanvas call per shape (and one ``fill_style`` per shape).
+
+    It reuses the scene's arrays, so it draws exactly the shapes ``GridPainter`` draws; only
+    the way they reach ipycanvas differs.
+    """
+
+    def __init__(self, world: qw.GridWorld, cell_size: int) -> None:
+        from ipycanvas import MultiCanvas
+
+        from qwidget.widget import scene
+
+        self.grid = scene.layout(world, cell_size)
+        self.canvas = MultiCanvas(4, width=self.grid.width + 1, height=self.grid.height + 1)
+
+    def paint(self, view, with_map: bool) -> None:
+        from qwidget.widget import scene
+        from qwidget.widget.canvas import EMOJI_FONT, frame
+
+        world, q, grid = view.world, np.asarray(view.q, dtype=float), self.grid
+        values = scene.value_layer(world, q, grid)
+        top = scene.overlay(world, grid, view.agent, list(view.trail))
+        cells = scene.cell_layer(world, grid) if with_map else None
+        marks = scene.marks(world, grid) if with_map else ()
+        size = grid.cell_size - 1
+        with frame(self.canvas):
+            if cells is not None:
+                bottom, labels = self.canvas[0], self.canvas[2]
+                bottom.clear()
+                bottom.fill_style = css(scene.GRID_LINE_RGB)
+                bottom.fill_rect(0, 0, grid.width + 1, grid.height + 1)
+                for (x, y), rgb in zip(cells.origins, cells.rgb, strict=True):
+                    bottom.fill_style = css(rgb)
+                    bottom.fill_rect(float(x) + 1, float(y) + 1, size, size)
+                labels.clear()
+                labels.text_align, labels.text_baseline = "center", "middle"
+                for mark in marks:
+                    labels.font = f"{mark.size:.0f}px {EMOJI_FONT}"
+                    labels.fill_text(mark.glyph, mark.x, mark.y + 0.06 * mark.size)
+            layer = self.canvas[1]
+            layer.clear()
+            for (x, y), rgb in zip(values.origins, values.heat_rgb, strict=True):
+                layer.fill_style = css(rgb)
+                layer.fill_rect(float(x) + 1, float(y) + 1, size, size)
+            for triangle, rgb in zip(values.triangles, values.triangle_rgb, strict=True):
+                layer.fill_style = css(rgb)
+                layer.fill_polygon(triangle)
+            layer = self.canvas[3]
+            layer.clear()
+            if len(top.trail) > 1:
+                layer.stroke_style = css(scene.TRAIL_RGB, 0.85)
+                layer.line_width = max(2.0, grid.cell_size / 14)
+                layer.stroke_lines(top.trail)
+            if top.agent is not None:
+                layer.fill_style = "rgba(244, 246, 251, 0.93)"
+                layer.fill_circle(top.agent[0], top.agent[1], top.radius * 0.85)
+                layer.font = f"{0.40 * grid.cell_size:.0f}px {EMOJI_FONT}"
+                layer.fill_text(scene.AGENT_GLYPH, top.agent[0], top.agent[1])
+
+
+def css(rgb, alpha: float = 1.0) -> str:
+    r, g, b = (int(v) for v in rgb)
+    return f"rgba({r}, {g}, {b}, {alpha:g})"
+
+
+# -- the measurements -----------------------------------------------------------------------
+
+
+@dataclass
+class Setting:
+    """A world, two Q tables that differ in every open cell, and the views showing them."""
+
+    world: qw.GridWorld
+    views: tuple  # two GridViews, alternated so every frame repaints the whole value layer
+
+    @classmethod
+    def of(cls, n: int) -> Setting:
+        from qwidget.widget.canvas import GridView
+
+        world = open_world(n)
+        q = varied_q(world)
+        trail = list(range(min(n, 8)))  # a short path along the top row
+        views = tuple(
+            GridView(world=world, q=table, agent=trail[-1], trail=trail)
+            for table in (q, q * 1.01 + 0.001)
+        )
+        return cls(world, views)
+
+
+def ours(setting: Setting):
+    from qwidget.widget.canvas import GridPainter
+
+    painter = GridPainter(setting.world)
+    painter.paint(setting.views[1])
+    return painter
+
+
+def paint_frames(painter, views, frames: int = FRAMES) -> int:
+    for i in range(frames):
+        painter.paint(views[i % 2])
+    return frames
+
+
+def first_frames(painter, views, frames: int = FRAMES) -> int:
+    for _ in range(frames):
+        painter.forget()
+        painter.paint(views[0])
+    return frames
+
+
+def check_full(setting: Setting) -> None:
+    """Make sure the timed frames are what they claim: the whole value layer, not the map."""
+    painter = ours(setting)
+    for view in setting.views:
+        shown = painter.paint(view)
+        if shown.cells or not shown.full_values:
+            raise RuntimeError(f"expected a full value-layer frame, got {shown}")
+
+
+def frame_rows() -> tuple[list[Row], list[Row]]:
+    times, first_times, sent, first_sent = {}, {}, {}, {}
+    naive_rate = naive_ratio = naive_bytes = None
+    naive_first = naive_first_bytes = None
+    with recording() as record:
+        for n in SIZES:
+            setting = Setting.of(n)
+            check_full(setting)
+            contenders = {
+                "ours": (lambda s=setting: ours(s), lambda p, s=setting: paint_frames(p, s.views)),
+                "first": (
+                    lambda s=setting: ours(s),
+                    lambda p, s=setting: first_frames(p, s.views),
+                ),
+            }
+            if n == SIZES[-1]:
+                size = ours(setting).grid.cell_size
+                contenders["naive"] = (
+                    lambda s=setting: NaivePainter(s.world, size),
+                    lambda p, s=setting: naive_frames(p, s.views, False),
+                )
+                contenders["naive first"] = (
+                    lambda s=setting: NaivePainter(s.world, size),
+                    lambda p, s=setting: naive_frames(p, s.views, True),
+                )
+            rates = rounds(contenders, REPEATS)
+            record.clear()  # the timed frames were recorded too; measure one of each below
+            times[n], first_times[n] = 1 / median(rates["ours"]), 1 / median(rates["first"])
+            painter = ours(setting)
+            record.clear()
+            painter.paint(setting.views[0])
+            sent[n] = record.bytes
+            record.clear()
+            painter.forget()
+            painter.paint(setting.views[0])
+            first_sent[n] = record.bytes
+            if "naive" in rates:
+                naive_rate = median(rates["naive"])
+                naive_ratio = paired_ratio(rates["ours"], rates["naive"])
+                naive_first = median(rates["naive first"])
+                naive_first_ratio = paired_ratio(rates["first"], rates["naive first"])
+                naive = NaivePainter(setting.world, size)
+                record.clear()
+                naive.paint(setting.views[0], with_map=False)
+                naive_bytes = record.bytes
+                record.clear()
+                naive.paint(setting.views[0], with_map=True)
+                naive_first_bytes = record.bytes
+            record.clear()
+
+    big, small = SIZES[-1], SIZES[0]
+    cells = {n: n * n for n in SIZES}
+    per_cell_growth = (times[big] / cells[big]) / (times[small] / cells[small])
+    full, first = [], []
+    for n in SIZES:
+        ms = times[n] * 1e3
+        row = Row(f"Python time per full frame, {n}×{n}", f"{ms:.3f} ms")
+        if n == big:
+            row.baseline = f"naive per-shape {1e3 / naive_rate:.1f} ms"
+            row.ratio = f"{naive_ratio:.0f}× faster"
+            row.target = f"≤ {TIME_TARGET_MS:g} ms"
+            row.met = ms <= TIME_TARGET_MS
+        full.append(row)
+    full.append(
+        Row(
+            f"  growth {small}×{small} → {big}×{big}",
+            f"time ×{times[big] / times[small]:.2f} for cells ×{cells[big] / cells[small]:.0f}",
+            "",
+            f"{per_cell_growth:.2f} per cell",
+            "≤ 1 per cell",
+            per_cell_growth <= 1.0,
+        )
+    )
+    for n in SIZES:
+        per_cell = sent[n] / cells[n]
+        row = Row(f"bytes per full frame, {n}×{n}", f"{sent[n]:,} B = {per_cell:.1f} B/cell")
+        if n == big:
+            row.baseline = f"naive {naive_bytes:,} B = {naive_bytes / cells[n]:.0f} B/cell"
+            row.ratio = f"{naive_bytes / sent[n]:.1f}× fewer"
+            row.target = f"≤ {BYTES_TARGET} B/cell"
+            row.met = per_cell <= BYTES_TARGET
+        full.append(row)
+
+    for n in SIZES:
+        row = Row(
+            f"first frame (all 4 layers), {n}×{n}",
+            f"{first_times[n] * 1e3:.3f} ms, {first_sent[n] / cells[n]:.1f} B/cell",
+        )
+        if n == big:
+            row.baseline = (
+                f"naive {1e3 / naive_first:.1f} ms, {naive_first_bytes / cells[n]:.0f} B/cell"
+            )
+            row.ratio = f"{naive_first_ratio:.0f}× faster"
+            row.target = f"≤ {TIME_TARGET_MS:g} ms, ≤ {BYTES_TARGET} B/cell"
+            row.met = (
+                first_times[n] * 1e3 <= TIME_TARGET_MS and first_sent[n] / cells[n] <= BYTES_TARGET
+            )
+        first.append(row)
+    return full, first
+
+
+def naive_frames(painter: NaivePainter, views, with_map: bool) -> int:
+    for i in range(NAIVE_FRAMES):
+        painter.paint(views[i % 2], with_map)
+    return NAIVE_FRAMES
+
+
+@dataclass
+class SlowSteps:
+    """Bytes per step of ``SLOW_STEPS`` single steps, each painted, on an ``n × n`` world."""
+
+    n: int
+    totals: list[int]  # every step whose frame kept the colour scale
+    values: list[int]  # of those, the value layer's share
+    overlay: list[int]  # and the overlay's
+    trail: list[int]  # points of the path drawn
+    rescaled: int  # steps whose colour scale changed (a full repaint, left out)
+
+
+def slow_steps(n: int) -> SlowSteps:
+    from qwidget.widget.canvas import GridPainter, GridView
+
+    world = open_world(n)
+    learner = qw.QLearner(world.n_states, alpha=0.5, gamma=0.95, epsilon=0.1, seed=0)
+    learner.q[:] = varied_q(world)  # so that every step changes the Q of the cell it left
+    sim = qw.Simulation(world, learner, max_steps=SLOW_MAX_STEPS)
+    painter = GridPainter(world)
+    values_id, overlay_id = painter.canvas[1].model_id, painter.canvas[3].model_id
+
+    def view() -> GridView:
+        return GridView(
+            world=sim.world,
+            q=sim.learner.q,
+            agent=sim.state,
+            trail=sim.trail,
+            last_trail=sim.last_trail,
+        )
+
+    totals, values, overlay, trail, rescaled = [], [], [], [], 0
+    with recording() as record:
+        painter.paint(view())
+        for _ in range(SLOW_STEPS):
+            sim.step()
+            record.clear()
+            shown = painter.paint(view())
+            if shown.full_values:
+                rescaled += 1
+                continue
+            by_canvas = record.bytes_by_canvas()
+            totals.append(record.bytes)
+            values.append(by_canvas.get(values_id, 0))
+            overlay.append(by_canvas.get(overlay_id, 0))
+            trail.append(len(sim.trail))
+    return SlowSteps(n, totals, values, overlay, trail, rescaled)
+
+
+def slow_rows() -> list[Row]:
+    results = {n: slow_steps(n) for n in SIZES}
+    rows = []
+    small, big = results[SIZES[0]], results[SIZES[-1]]
+    for n, result in results.items():
+        total = statistics.median(result.totals)
+        row = Row(
+            f"bytes per slow step, {n}×{n}",
+            f"{total:,.0f} B (values {statistics.median(result.values):,.0f}, "
+            f"overlay {statistics.median(result.overlay):,.0f})",
+            f"path {statistics.median(result.trail):.0f} points; {result.rescaled} of "
+            f"{SLOW_STEPS} steps rescaled, left out",
+        )
+        if n == big.n:
+            growth = total / statistics.median(small.totals)
+            row.ratio = f"×{growth:.2f} vs {small.n}×{small.n}"
+            row.target = f"≤ ×{FLAT_BOUND:g} (cells ×{big.n**2 // small.n**2})"
+            row.met = growth <= FLAT_BOUND
+        rows.append(row)
+    return rows
 
 
 def run() -> None:
-    """Print what there is to measure (without the header)."""
-    print("## paint")
-    for name in MODULES:
-        try:
-            importlib.import_module(name)
-        except ImportError as error:
-            print(f"{name}: not available ({error})")
-        else:
-            print(f"{name}: available; frame timings not written yet (TODO in bench_paint.py)")
+    """Print the paint table (without the header)."""
+    try:
+        import ipycanvas  # noqa: F401
+    except ImportError as error:
+        print(f"## paint: not available ({error}); pip install ipycanvas")
+        return
+    print(
+        f"## paint: GridPainter on open n×n worlds, seeded varied Q, CPU time medians of "
+        f"{REPEATS} rounds ({FRAMES} frames each; naive {NAIVE_FRAMES}), no frontend connected"
+    )
+    full, first = frame_rows()
+    print(table(full + first + slow_rows()))
+    print(
+        "full frame = the whole value layer (heatmap + 4 triangles per open cell) + overlay, as "
+        "sent each frame at speed 0\nand on a colour-scale change; first frame adds the map and "
+        "its glyphs (display, reload, map edit).\nslow step = one step, one paint: medians over "
+        f"{SLOW_STEPS} steps from the seeded Q (α 0.5, γ 0.95, ε 0.1, episodes cut at "
+        f"{SLOW_MAX_STEPS} steps)."
+    )
 
 
 def main() -> None:

@@ -18,6 +18,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 #: Rounds per measurement; every figure printed is the median over them.
 REPEATS = 5
@@ -81,16 +82,21 @@ def cpu_seconds(work: Callable[[], object]) -> tuple[float, object]:
         gc.enable()
 
 
-def rounds(contenders: dict[str, Callable[[], float]], repeats: int = REPEATS) -> dict:
+def rounds(contenders: dict, repeats: int = REPEATS) -> dict[str, list[float]]:
     """Time each contender once per round, in turn, for ``repeats`` rounds.
 
-    Each contender does its work and returns how many units it did (steps, agent-steps).
-    Returns ``{name: [units per CPU second, one per round]}``.
+    A contender is ``work`` or a pair ``(prepare, work)``: ``work(prepare())`` is timed and
+    ``prepare()`` is not (building a world, an environment). ``work`` returns how many units
+    it did (steps, agent-steps). Returns ``{name: [units per CPU second, one per round]}``.
     """
     rates: dict[str, list[float]] = {name: [] for name in contenders}
     for _ in range(repeats):
-        for name, work in contenders.items():
-            seconds, units = cpu_seconds(work)
+        for name, contender in contenders.items():
+            if isinstance(contender, tuple):
+                prepare, work = contender
+                seconds, units = cpu_seconds(partial(work, prepare()))
+            else:
+                seconds, units = cpu_seconds(contender)
             rates[name].append(units / seconds)
     return rates
 
@@ -101,7 +107,7 @@ def median(values) -> float:
 
 def paired_ratio(ours: list[float], theirs: list[float]) -> float:
     """The median over rounds of ours / theirs, each round's pair timed side by side."""
-    return statistics.median(a / b for a, b in zip(ours, theirs))
+    return statistics.median(a / b for a, b in zip(ours, theirs, strict=True))
 
 
 def rate(value: float, unit: str) -> str:
@@ -137,7 +143,7 @@ def table(rows: list[Row]) -> str:
     widths = [max(len(line[i]) for line in cells) for i in range(len(heads))]
     text = []
     for number, line in enumerate(cells):
-        text.append("| " + " | ".join(c.ljust(w) for c, w in zip(line, widths)) + " |")
+        text.append("| " + " | ".join(c.ljust(w) for c, w in zip(line, widths, strict=True)) + " |")
         if number == 0:
             text.append("|" + "|".join("-" * (w + 2) for w in widths) + "|")
     return "\n".join(text)

@@ -117,6 +117,39 @@ if numba is not None:
     _kernel = numba.njit(_kernel)
 
 
+def _tables(world):
+    """The world's intended-move tables as contiguous arrays (no slips in the prototype)."""
+    return tuple(
+        np.ascontiguousarray(table[:, :, 0])
+        for table in (world.next_state, world.reward, world.done)
+    )
+
+
+def _train(tables, start, q, visits, generator, episodes, max_steps, params, chunk=CHUNK):
+    """Run the kernel until ``episodes`` are done, refilling uniforms from ``generator``.
+
+    ``params`` = (alpha, gamma, epsilon, decay, floor, sarsa). Returns (returns, lengths,
+    steps, ε at the end).
+    """
+    alpha, gamma, eps, decay, floor, sarsa = params
+    uniforms = generator.random(chunk)
+    returns = np.zeros(episodes)
+    lengths = np.zeros(episodes, dtype=np.int64)
+    counters = np.zeros(3, dtype=np.int64)
+    position, steps = 0, 0
+    while True:
+        finished, eps = _kernel(
+            *tables, q, visits, alpha, gamma, eps, decay, floor, sarsa, max_steps, start,
+            episodes, uniforms, position, returns, lengths, counters,
+        )  # fmt: skip
+        steps += int(counters[2])
+        if finished:
+            return returns, lengths, steps, eps
+        # Keep the unused tail and append the next numbers of the same sequence.
+        uniforms = np.concatenate([uniforms[counters[1] :], generator.random(chunk)])
+        position = 0
+
+
 def train_numba(sim, episodes: int) -> np.ndarray:
     """``sim.train(episodes)`` for a fresh, non-slippery Q-learning or Sarsa simulation."""
     world, learner = sim.world, sim.learner
@@ -127,42 +160,31 @@ def train_numba(sim, episodes: int) -> np.ndarray:
     # A copy of the learner's generator as it was before its first block: the same numbers.
     generator = np.random.default_rng()
     generator.bit_generator.state = learner.rng.get_state()["generator"]
-    uniforms = generator.random(CHUNK)
-    q, visits = learner.q, learner.visits
-    returns = np.zeros(episodes)
-    lengths = np.zeros(episodes, dtype=np.int64)
-    counters = np.zeros(3, dtype=np.int64)
-    position, eps, total = 0, learner.epsilon, 0
-    while True:
-        finished, eps = _kernel(
-            *(np.ascontiguousarray(table[:, :, 0]) for table in (world.next_state, world.reward, world.done)),
-            q, visits,
-            learner.alpha, learner.gamma, eps, learner.epsilon_decay, learner.epsilon_min,
-            learner.method == "sarsa", sim.max_steps, world.start, episodes, uniforms,
-            position, returns, lengths, counters,
-        )  # fmt: skip
-        total += counters[2]
-        if finished:
-            break
-        # Keep the unused tail and append the next numbers of the same sequence.
-        uniforms = np.concatenate([uniforms[counters[1] :], generator.random(CHUNK)])
-        position = 0
-    learner.epsilon = eps
-    sim.total_steps = int(total)
+    params = (
+        learner.alpha,
+        learner.gamma,
+        learner.epsilon,
+        learner.epsilon_decay,
+        learner.epsilon_min,
+        learner.method == "sarsa",
+    )
+    returns, _, steps, learner.epsilon = _train(
+        _tables(world), world.start, learner.q, learner.visits, generator, episodes,
+        sim.max_steps, params,
+    )  # fmt: skip
+    sim.total_steps = steps
     return returns
 
 
-def train_batch_numba(world, runs: int, episodes: int, method: str, seed: int = 0, **params):
-    """Independent runs one after another (one generator each); returns the total steps."""
-    from qwidget import QLearner, Simulation
-
-    seeds = np.random.SeedSequence(seed).generate_state(runs)
+def train_batch_numba(world, runs, episodes, method, alpha, gamma, epsilon, seed=0) -> int:
+    """Independent runs one after another, one seeded generator each; returns agent-steps."""
+    tables = _tables(world)
+    params = (alpha, gamma, epsilon, 1.0, 0.0, method == "sarsa")
     steps = 0
-    for run_seed in seeds:
-        learner = QLearner(world.n_states, method=method, seed=int(run_seed), **params)
-        sim = Simulation(world, learner, max_steps=1000)
-        train_numba(sim, episodes)
-        steps += sim.total_steps
+    for generator in (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(runs)):
+        q = np.zeros((world.n_states, 4))
+        visits = np.zeros((world.n_states, 4), dtype=np.int64)
+        steps += _train(tables, world.start, q, visits, generator, episodes, 1000, params, 8192)[2]
     return steps
 
 

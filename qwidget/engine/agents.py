@@ -8,11 +8,12 @@ the arithmetic instead of re-doing it.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
-from .randomness import UniformStream
+from .randomness import UniformStream, check_seed
 from .world import Action
 
 __all__ = ["QLearner", "Choice", "Update", "METHODS"]
@@ -155,10 +156,10 @@ class Update:
 
 
 def _unit_interval(name: str, value: float, *, open_left: bool = False) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    # A string ("0.5") or a bool (True) converts to a float, but neither is what was meant.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    number = float(value)
     if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
     low_ok = number > 0.0 if open_left else number >= 0.0
@@ -194,7 +195,7 @@ def _best_actions(row: list[float]) -> tuple[int, ...]:
 
 def check_method(method: str) -> str:
     """Return ``method`` if it is a known update rule, else raise a ``ValueError`` listing them."""
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of: {', '.join(METHODS)}")
     return method
 
@@ -246,15 +247,12 @@ class QLearner:
         alpha_exponent: float | None = None,
         n_actions: int = 4,
     ) -> None:
-        if not (isinstance(n_states, (int, np.integer)) and n_states > 0):
-            raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
-        if not (isinstance(n_actions, (int, np.integer)) and n_actions > 0):
-            raise ValueError(f"n_actions must be a positive integer, got {n_actions!r}")
-        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
-            raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+        for name, value in (("n_states", n_states), ("n_actions", n_actions)):
+            if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) and value > 0):
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
         self.n_states = int(n_states)
         self.n_actions = int(n_actions)
-        self.seed = None if seed is None else int(seed)
+        self.seed = check_seed(seed)
         self.method = check_method(method)
         self.alpha = _unit_interval("alpha", alpha, open_left=True)
         self.gamma = _unit_interval("gamma", gamma)
@@ -408,6 +406,8 @@ class QLearner:
         state = self._check_state(state)
         next_state = self._check_state(next_state)
         action = self._check_action(action)
+        if isinstance(reward, bool) or not isinstance(reward, numbers.Real):
+            raise ValueError(f"reward must be a number, got {reward!r}")
         reward = float(reward)
         if not math.isfinite(reward):
             raise ValueError(f"reward must be finite, got {reward!r}")

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .agents import QLearner, check_method
+from .randomness import check_seed
 from .world import GridWorld
 
 __all__ = ["BatchResult", "train_batch"]
@@ -111,6 +112,7 @@ def train_batch(
         if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value > 0):
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     check_method(method)
+    seed = check_seed(seed)
     # QLearner validates the numbers with the same messages the single-agent path gives.
     params = QLearner(
         world.n_states,
@@ -282,7 +284,7 @@ class _LockStep:
 
     @staticmethod
     def pick_among(row: np.ndarray, pick: np.ndarray) -> np.ndarray:
-        """One candidate of each ``_PICK`` row, chosen by the uniform ``pick``, all equally likely."""
+        """One candidate of each ``_PICK`` row, chosen by the uniform ``pick``; all as likely."""
         return _PICK.take(row + (pick * _SHARES).astype(np.intp))
 
     def future_value(self, next_row, terminated, u) -> np.ndarray:

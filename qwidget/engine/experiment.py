@@ -118,6 +118,10 @@ def load(path: str | os.PathLike) -> Simulation:
         data = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as error:
         raise ValueError(f"{path} is not a qwidget experiment: corrupt JSON ({error})") from None
+    except RecursionError:
+        raise ValueError(f"{path} is not a qwidget experiment: JSON nested too deeply") from None
+    except ValueError as error:  # NaN or Infinity (save never writes them), a huge integer
+        raise ValueError(f"{path}: {error}") from None
     try:
         return from_dict(data)
     except ValueError as error:
@@ -139,7 +143,7 @@ def from_dict(data: dict) -> Simulation:
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise ValueError(f"not a qwidget experiment (no 'format': {FORMAT!r})")
     version = data.get("version")
-    if not isinstance(version, int) or version < 1:
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
         raise ValueError(f"unknown experiment version {version!r}")
     if version > VERSION:
         raise ValueError(
@@ -148,42 +152,50 @@ def from_dict(data: dict) -> Simulation:
         )
     try:
         return _build(data)
-    except (KeyError, TypeError, IndexError) as error:
+    except (KeyError, TypeError, IndexError, AttributeError, OverflowError) as error:
         raise ValueError(f"incomplete or malformed experiment: {error!r}") from None
 
 
 def _build(data: dict) -> Simulation:
-    w, l, s = data["world"], data["learner"], data["simulation"]
+    w, lrn, s = data["world"], data["learner"], data["simulation"]
+    if not (w["name"] is None or isinstance(w["name"], str)):
+        raise ValueError(f"the world's name must be a string or null, got {w['name']!r}")
     world = GridWorld.from_text(
         w["map"], rewards=Rewards(**w["rewards"]), slip=w["slip"], pit=w["pit"], name=w["name"]
     )
     learner = QLearner(
         world.n_states,
-        alpha=l["alpha"],
-        gamma=l["gamma"],
-        epsilon=l["initial_epsilon"],
-        epsilon_decay=l["epsilon_decay"],
-        epsilon_min=l["epsilon_min"],
-        method=l["method"],
-        seed=l["seed"],
-        alpha_exponent=l["alpha_exponent"],
+        alpha=lrn["alpha"],
+        gamma=lrn["gamma"],
+        epsilon=lrn["initial_epsilon"],
+        epsilon_decay=lrn["epsilon_decay"],
+        epsilon_min=lrn["epsilon_min"],
+        method=lrn["method"],
+        seed=lrn["seed"],
+        alpha_exponent=lrn["alpha_exponent"],
     )
-    learner.set_params(epsilon=l["epsilon"])
-    learner.initial_epsilon = float(l["initial_epsilon"])
-    learner.episodes = _count("learner.episodes", l["episodes"])
+    learner.set_params(epsilon=lrn["epsilon"])
+    learner.initial_epsilon = float(lrn["initial_epsilon"])
+    learner.episodes = _count("learner.episodes", lrn["episodes"])
     shape = (world.n_states, world.n_actions)
-    learner.q[:] = _table("q", l["q"], shape)
+    learner.q[:] = _table("q", lrn["q"], shape)
     if learner.method == "double-q":
-        learner.q_a[:] = _table("q_a", l["q_a"], shape)
-        learner.q_b[:] = _table("q_b", l["q_b"], shape)
-    visits = _table("visits", l["visits"], shape)
-    if np.any(visits < 0) or np.any(visits != np.round(visits)):
+        learner.q_a[:] = _table("q_a", lrn["q_a"], shape)
+        learner.q_b[:] = _table("q_b", lrn["q_b"], shape)
+    visits = _table("visits", lrn["visits"], shape)
+    if np.any(visits < 0) or np.any(visits != np.round(visits)) or np.any(visits > 2**53):
         raise ValueError("visits must be non-negative whole numbers")
     learner.visits[:] = visits.astype(np.int64)
-    learner.rng.set_state(l["random"])
-    closed = world.terminal | world.wall
-    if np.any(learner.q[closed] != 0.0):
-        raise ValueError("Q of terminal and wall states must be 0")
+    learner.rng.set_state(lrn["random"])
+    closed = world.terminal | world.wall | world.pits
+    for name in ("q", "q_a", "q_b"):
+        table = getattr(learner, name)
+        if table is not None and np.any(table[closed] != 0.0):
+            state = int(np.flatnonzero(closed & (table != 0.0).any(axis=1))[0])
+            raise ValueError(
+                "Q of terminal and wall states must be 0, and of pits (the agent never stands "
+                f"on one): {name}[{state}] is {table[state].tolist()}"
+            )
 
     sim = Simulation(
         world,
@@ -194,23 +206,40 @@ def _build(data: dict) -> Simulation:
         history_size=s["history_size"],
     )
     state = s["state"]
-    if not (isinstance(state, int) and 0 <= state < world.n_states and world.is_open(state)):
+    if not (_is_int(state) and 0 <= state < world.n_states and world.is_open(state)):
         raise ValueError(f"the agent's state {state!r} is not an open cell of the map")
-    trail = [_state(world, t) for t in s["trail"]]
-    last_trail = [_state(world, t) for t in s["last_trail"]]
+    longest = sim.max_steps + 1  # an episode's trail: the start and one state per step
+    trail = [_state(world, t) for t in _list("trail", s["trail"], longest)]
+    last_trail = [_state(world, t) for t in _list("last_trail", s["last_trail"], longest)]
+    if trail and (trail[-1] != state or not all(world.is_open(t) for t in trail)):
+        raise ValueError("the trail must run through open cells and end at the agent's state")
     rewards = [_finite("episode_rewards", r) for r in s["episode_rewards"]]
     lengths = [_count("episode_lengths", n) for n in s["episode_lengths"]]
     if len(rewards) != len(lengths):
         raise ValueError(
             f"episode_rewards has {len(rewards)} entries but episode_lengths has {len(lengths)}"
         )
+    if not all(1 <= n <= sim.max_steps for n in lengths):
+        raise ValueError(f"episode_lengths must be in 1..max_steps ({sim.max_steps})")
     episode = _count("episode", s["episode"])
     if len(rewards) > min(episode, sim.history_size):
         raise ValueError(f"{len(rewards)} episodes of history but only {episode} finished")
+    step_in_episode = _count("step_in_episode", s["step_in_episode"])
+    if step_in_episode >= sim.max_steps:
+        raise ValueError(
+            f"step_in_episode {step_in_episode} must be below max_steps ({sim.max_steps}): "
+            "an episode that long has already ended"
+        )
+    total_steps = _count("total_steps", s["total_steps"])
+    if total_steps < sum(lengths) + step_in_episode:
+        raise ValueError(
+            f"total_steps {total_steps} is less than the steps of the saved episodes and the "
+            f"current one ({sum(lengths) + step_in_episode})"
+        )
     sim.state = state
     sim.episode = episode
-    sim.step_in_episode = _count("step_in_episode", s["step_in_episode"])
-    sim.total_steps = _count("total_steps", s["total_steps"])
+    sim.step_in_episode = step_in_episode
+    sim.total_steps = total_steps
     sim.episode_reward = _finite("episode_reward", s["episode_reward"])
     sim.trail, sim.last_trail = trail or [state], last_trail
     sim._rewards.extend(rewards)
@@ -223,21 +252,59 @@ def _build(data: dict) -> Simulation:
         if pending.state != state or learner.method != "sarsa":
             raise ValueError("the saved pending choice does not belong to the agent's state")
         learner._check_action(pending.action)
+        _check_choice(pending, learner.n_actions)
         sim._pending = pending
     return sim
 
 
 def _table(name: str, rows, shape: tuple[int, int]) -> np.ndarray:
+    wanted = f"{name} must be a {shape[0]} x {shape[1]} table of numbers"
+    if not (isinstance(rows, list) and all(isinstance(row, list) for row in rows)):
+        raise ValueError(wanted)
+    for i, row in enumerate(rows):
+        for j, value in enumerate(row):
+            # numpy would read "0.5" and true as numbers: a hand edit gone wrong, not a Q value.
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(
+                    f"{name} holds non-finite or non-numeric entries: {name}[{i}][{j}] is {value!r}"
+                )
     try:
         table = np.asarray(rows, dtype=float)
-    except (TypeError, ValueError):
-        # Ragged rows or non-numbers; numpy's own message does not say which table.
-        raise ValueError(f"{name} must be a {shape[0]} x {shape[1]} table of numbers") from None
+    except (TypeError, ValueError, OverflowError):
+        # Ragged rows or huge integers; numpy's own message does not say which table.
+        raise ValueError(wanted) from None
     if table.shape != shape:
         raise ValueError(f"{name} has shape {table.shape}, the map needs {shape}")
     if not np.all(np.isfinite(table)):
         raise ValueError(f"{name} holds non-finite numbers")
     return table
+
+
+def _check_choice(choice: Choice, n_actions: int) -> None:
+    numbers = (choice.roll, choice.epsilon, *choice.q_values)
+    if (
+        not isinstance(choice.explored, bool)
+        or not all(_is_number(v) and math.isfinite(v) for v in numbers)
+        or not (0.0 <= choice.roll < 1.0 and 0.0 <= choice.epsilon <= 1.0)
+        or len(choice.q_values) != n_actions
+        or not choice.greedy
+        or not all(_is_int(a) and 0 <= a < n_actions for a in choice.greedy)
+    ):
+        raise ValueError(f"the saved pending choice is malformed: {choice!r}")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _list(name: str, value, longest: int) -> list:
+    if not isinstance(value, list) or len(value) > longest:
+        raise ValueError(f"{name} must be a list of at most {longest} states")
+    return value
 
 
 def _finite(name: str, value) -> float:

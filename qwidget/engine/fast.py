@@ -96,10 +96,7 @@ def run_episodes(
 
         # -- learn (as QLearner.update) -------------------------------------------------
         counts = visits[state]
-        if exponent is None:
-            step_size = alpha
-        else:
-            step_size = 1.0 / float(counts[action] + 1) ** exponent
+        step_size = alpha if exponent is None else 1.0 / float(counts[action] + 1) ** exponent
         counts[action] += 1
         learn = q
         if q_learning:
@@ -135,10 +132,7 @@ def run_episodes(
         old = values[action]
         # target = R + γ · future · (1 - terminated), with the factor as a branch: x · 1.0 is
         # exactly x, so the bits are those of QLearner.update.
-        if terminated:
-            target = gain + gamma * future * 0.0
-        else:
-            target = gain + gamma * future
+        target = gain + gamma * future * 0.0 if terminated else gain + gamma * future
         values[action] = old + step_size * (target - old)
         if double:
             q[state][action] = 0.5 * (q_a[state][action] + q_b[state][action])

@@ -6,6 +6,8 @@ answer key the lessons and the tests compare learned Q values with.
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from .world import GridWorld
@@ -38,7 +40,7 @@ def value_iteration(
     Returns
     -------
     numpy.ndarray
-        ``(n_states, 4)``; rows of terminal and wall states are 0.
+        ``(n_states, 4)``; rows of terminal, wall and pit states are 0.
 
     Raises
     ------
@@ -46,6 +48,10 @@ def value_iteration(
         If ``gamma`` is outside [0, 1], or the values do not settle (with ``gamma = 1`` the goal
         must be reachable, or values fall without bound).
     """
+    if not isinstance(world, GridWorld):
+        raise ValueError(f"world must be a qwidget.GridWorld, got {world!r}")
+    if isinstance(gamma, bool) or not isinstance(gamma, numbers.Real):
+        raise ValueError(f"gamma must be a number in [0, 1], got {gamma!r}")
     gamma = float(gamma)
     if not (np.isfinite(gamma) and 0.0 <= gamma <= 1.0):
         raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")

@@ -15,7 +15,19 @@ from operator import length_hint
 
 import numpy as np
 
-__all__ = ["UniformStream"]
+__all__ = ["UniformStream", "check_seed"]
+
+
+def check_seed(seed: object, name: str = "seed") -> int | None:
+    """``seed`` as an int if it is None or a non-negative integer; else a ``ValueError``.
+
+    ``True`` is an int to Python but not a seed anyone means, so booleans are refused.
+    """
+    if seed is None:
+        return None
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+        return int(seed)
+    raise ValueError(f"{name} must be a non-negative integer or None, got {seed!r}")
 
 
 class UniformStream:
@@ -92,7 +104,7 @@ class UniformStream:
             position = int(state["position"])
             generator = np.random.default_rng()
             generator.bit_generator.state = state["generator"]
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, OverflowError) as error:
             raise ValueError(f"not a random-stream state: {error}") from None
         if not 0 <= position <= self.BLOCK:
             raise ValueError(f"random-stream position must be in 0..{self.BLOCK}, got {position}")

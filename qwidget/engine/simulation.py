@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .agents import Choice, QLearner, Update, make_record
-from .randomness import UniformStream
+from .randomness import UniformStream, check_seed
 from .world import Action, GridWorld
 
 __all__ = ["Simulation", "StepRecord"]
@@ -156,8 +156,7 @@ class Simulation:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
             if value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
-            raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+        seed = check_seed(seed)
         self.world = world
         self.learner = learner
         self.max_steps = int(max_steps)
@@ -203,8 +202,9 @@ class Simulation:
         """Swap in an edited world of the same size, keeping what was learned.
 
         If the agent stands on a cell that is no longer open (it became a wall or a pit) it
-        goes back to the start; Q rows of cells that became terminal or walls are zeroed,
-        because terminal states keep Q = 0.
+        goes back to the start. Q rows of cells the agent can no longer stand on (terminal
+        cells, walls and pits, which in ``"restart"`` mode send it back to the start) are
+        zeroed: terminal states keep Q = 0, and a stale row would skew what the widget shows.
 
         Raises
         ------
@@ -219,7 +219,7 @@ class Simulation:
                 f"{self.world.cols}x{self.world.rows}; make a new Simulation instead"
             )
         self.world = world
-        closed = world.terminal | world.wall
+        closed = world.terminal | world.wall | world.pits
         for table in (self.learner.q, self.learner.q_a, self.learner.q_b):
             if table is not None:
                 table[closed] = 0.0
@@ -240,11 +240,12 @@ class Simulation:
         # more than the step itself.
         choice = self._pending if self._pending is not None else learner._choose(state)
         self._pending = None
-        next_state, reward, terminated = world._step(state, choice.action, self.rng)
-        self.step_in_episode += 1
+        action = choice.action
+        next_state, reward, terminated = world._step(state, action, self.rng)
+        steps = self.step_in_episode = self.step_in_episode + 1
         self.total_steps += 1
-        self.episode_reward += reward
-        truncated = not terminated and self.step_in_episode >= self.max_steps
+        episode_reward = self.episode_reward = self.episode_reward + reward
+        truncated = not terminated and steps >= self.max_steps
 
         next_action = None
         if learner.method == "sarsa" and not terminated:
@@ -252,14 +253,14 @@ class Simulation:
             next_action = upcoming.action
             if not truncated:
                 self._pending = upcoming
-        update = learner._update(state, choice.action, reward, next_state, terminated, next_action)
+        update = learner._update(state, action, reward, next_state, terminated, next_action)
 
         cols = world.cols
         record = make_record(
             StepRecord,
             {
                 "episode": self.episode,
-                "step": self.step_in_episode,
+                "step": steps,
                 "state": state,
                 "position": (state % cols, state // cols),
                 "choice": choice,
@@ -269,7 +270,7 @@ class Simulation:
                 "terminated": terminated,
                 "truncated": truncated,
                 "update": update,
-                "episode_reward": self.episode_reward,
+                "episode_reward": episode_reward,
             },
         )
         self.log.append(record)
@@ -346,7 +347,7 @@ class Simulation:
 
     def average_reward(self, window: int = AVERAGE_WINDOW) -> float:
         """Mean total reward of the last ``window`` finished episodes; 0.0 before the first."""
-        if not (isinstance(window, (int, np.integer)) and window >= 1):
+        if isinstance(window, bool) or not (isinstance(window, (int, np.integer)) and window >= 1):
             raise ValueError(f"window must be a positive integer, got {window!r}")
         if not self._rewards:
             return 0.0

@@ -5,6 +5,12 @@ up to three outcomes (the intended move and the two perpendicular slips) with th
 next state, reward and termination flag. :meth:`GridWorld.step` and :meth:`GridWorld.outcomes`
 only look them up, and so do planning and the vectorised batch trainer.
 
+The tables come twice: as read-only numpy arrays of shape ``(n_states, 4, 3)`` (``next_state``,
+``reward``, ``done``, ``probability``, ``cumulative``) for the code that works on whole tables,
+and as nested Python lists (``transitions[s][a][k] = (next_state, reward, terminated)`` and
+``slip_edges[s][a]``) for the loops that read one entry at a time, where indexing a list is
+several times cheaper than indexing an array.
+
 Coordinates are ``(x, y)``: ``x`` is the column counted from the left, ``y`` the row counted from
 the top. A state is the integer ``y * cols + x``.
 """
@@ -12,6 +18,7 @@ the top. A state is the integer ``y * cols + x``.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields
 from enum import IntEnum
@@ -80,23 +87,33 @@ class Cell(IntEnum):
                 return cls[key.upper()]
             if key in _FROM_CHAR:
                 return _FROM_CHAR[key]
-        elif isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-            if 0 <= int(value) < len(cls):
-                return cls(int(value))
+        elif (
+            isinstance(value, (int, np.integer))
+            and not isinstance(value, bool)
+            and 0 <= int(value) < len(cls)
+        ):
+            return cls(int(value))
         allowed = ", ".join(c.name.lower() for c in cls)
         raise ValueError(f"unknown cell type {value!r}; allowed: {allowed}")
 
+
+_WALL, _PIT, _GOAL = int(Cell.WALL), int(Cell.PIT), int(Cell.GOAL)
 
 _CHARS = {Cell.EMPTY: ".", Cell.START: "S", Cell.WALL: "#", Cell.PIT: "X", Cell.GOAL: "G"}
 # Gymnasium's FrozenLake maps use F (frozen) and H (hole); accept them so its maps read as-is.
 _FROM_CHAR = {c: cell for cell, c in _CHARS.items()} | {"F": Cell.EMPTY, "H": Cell.PIT}
 
 
+#: The largest reward magnitude a world accepts: far beyond any lesson, and far below where
+#: episode sums and Q values could overflow to infinity (and then turn into NaN).
+REWARD_LIMIT = 1e9
+
+
 def _finite(name: str, value: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    # A string ("0.5") or a bool (True) converts to a float, but neither is what was meant.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    number = float(value)
     if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return number
@@ -125,7 +142,13 @@ class Rewards:
 
     def __post_init__(self) -> None:
         for field in fields(self):
-            object.__setattr__(self, field.name, _finite(field.name, getattr(self, field.name)))
+            value = _finite(field.name, getattr(self, field.name))
+            if abs(value) > REWARD_LIMIT:
+                raise ValueError(
+                    f"{field.name} must be between {-REWARD_LIMIT:g} and {REWARD_LIMIT:g}, "
+                    f"got {value!r}"
+                )
+            object.__setattr__(self, field.name, value)
 
     def as_dict(self) -> dict[str, float]:
         """The rewards as a plain dictionary (for JSON)."""
@@ -300,7 +323,8 @@ class GridWorld:
         -------
         list of (probability, next_state, reward, terminated)
             Outcomes with positive probability; equal outcomes are merged, so the probabilities
-            sum to 1. From a terminal or wall state the only outcome is staying, reward 0.
+            sum to 1. From a terminal, wall or pit state the only outcome is staying,
+            reward 0.
         """
         state = self._check_state(state)
         action = self._check_action(action)
@@ -384,53 +408,61 @@ class GridWorld:
         self.pits = flat == Cell.PIT
         self.terminal = self.goal | (self.pits if self.pit == "terminal" else False)
 
-        shape = (self.n_states, self.n_actions, 3)
-        self.next_state = np.zeros(shape, dtype=np.intp)
-        self.reward = np.zeros(shape, dtype=np.float64)
-        self.done = np.zeros(shape, dtype=bool)
-        self.probability = np.zeros(shape, dtype=np.float64)
-
+        # The outcomes are worked out with plain Python values first: ``transitions[s][a][k]``
+        # is ``(next_state, reward, terminated)``. The code that reads one entry at a time
+        # (``step``, the simulation's loops) keeps these lists, several times cheaper to index
+        # than numpy arrays; the numpy tables are made from them in one go. The grid is read as
+        # plain ints too: comparing numpy scalars with Enum members made building a world slow.
+        kinds = self._grid.tolist()
+        # A pit in "restart" mode sends the agent back to the start, so it never stands there
+        # either: like walls and terminal cells it is inert, and its Q* row is 0.
+        blocked = self.terminal | self.wall | self.pits
+        transitions = []
+        for state in range(self.n_states):
+            if blocked[state]:
+                # Nothing happens from here: the agent is never asked to act in these states.
+                transitions.append([((state, 0.0, True),) * 3] * self.n_actions)
+                continue
+            transitions.append(
+                [
+                    tuple(
+                        self._move(state, direction, kinds)
+                        for direction in (action, *action.perpendicular)
+                    )
+                    for action in Action
+                ]
+            )
+        self.transitions = transitions
+        table = np.array(transitions, dtype=np.float64)  # (S, 4, 3, 3): state, reward, flag
+        self.next_state = table[..., 0].astype(np.intp)
+        self.reward = table[..., 1].copy()
+        self.done = table[..., 2].astype(bool)
         single = np.array([1.0, 0.0, 0.0])
         split = np.array([1.0 - self.slip, self.slip / 2, self.slip / 2])
-        for state in range(self.n_states):
-            if self.terminal[state] or self.wall[state]:
-                # Nothing happens from here: the agent is never asked to act in these states.
-                self.next_state[state] = state
-                self.done[state] = True
-                self.probability[state] = single
-                continue
-            for action in Action:
-                directions = (action, *action.perpendicular)
-                for k, direction in enumerate(directions):
-                    move = self._move(state, direction)
-                    self.next_state[state, action, k], self.reward[state, action, k] = move[:2]
-                    self.done[state, action, k] = move[2]
-                self.probability[state, action] = split
+        self.probability = np.where(blocked[:, None, None], single, split).repeat(
+            self.n_actions, axis=1
+        )
         self.cumulative = np.cumsum(self.probability, axis=2)
-        # Plain-Python copies for the code that reads one entry at a time (``step`` and the
-        # simulation's loops): indexing a list is several times cheaper than a numpy array,
-        # and its entries are already Python ints, floats and bools.
-        self.transitions = [
-            [tuple(zip(*outcome)) for outcome in zip(*by_action)]
-            for by_action in zip(self.next_state.tolist(), self.reward.tolist(), self.done.tolist())
-        ]
         self.slip_edges = self.cumulative[:, :, :2].tolist()
         for table in (self.next_state, self.reward, self.done, self.probability, self.cumulative):
             table.setflags(write=False)
         for mask in (self.wall, self.goal, self.pits, self.terminal):
             mask.setflags(write=False)
 
-    def _move(self, state: int, direction: Action) -> tuple[int, float, bool]:
+    def _move(
+        self, state: int, direction: Action, kinds: list[list[int]]
+    ) -> tuple[int, float, bool]:
+        """Where a move in ``direction`` from ``state`` ends; ``kinds`` is the grid as lists."""
         x, y = state % self.cols, state // self.cols
         dx, dy = MOVES[direction]
         nx, ny = x + dx, y + dy
-        if not (0 <= nx < self.cols and 0 <= ny < self.rows) or self._grid[ny, nx] == Cell.WALL:
+        if not (0 <= nx < self.cols and 0 <= ny < self.rows) or kinds[ny][nx] == _WALL:
             return state, self.rewards.wall, False
         target = ny * self.cols + nx
-        kind = self._grid[ny, nx]
-        if kind == Cell.GOAL:
+        kind = kinds[ny][nx]
+        if kind == _GOAL:
             return target, self.rewards.goal, True
-        if kind == Cell.PIT:
+        if kind == _PIT:
             if self.pit == "restart":
                 return self.start, self.rewards.pit, False
             return target, self.rewards.pit, True

@@ -7,7 +7,7 @@ printing it, and storing a picture of the grid that GitHub can show where the wi
 
 from __future__ import annotations
 
-from .answers import EXERCISES, Exercise, check, solution
+from .answers import EXERCISES, Exercise, check, is_right, solution
 from .pictures import Picture, picture, pictures
 from .plots import learning_curves, moving_average, value_map
 from .rollouts import GreedyPath, greedy_path, greedy_rewards, snapshots
@@ -18,6 +18,7 @@ __all__ = [
     "GreedyPath",
     "Picture",
     "check",
+    "is_right",
     "greedy_path",
     "greedy_rewards",
     "learning_curves",

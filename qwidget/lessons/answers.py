@@ -13,7 +13,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["EXERCISES", "Exercise", "check", "solution"]
+from .. import engine as _engine  # the answers are computed by the engine itself
+
+__all__ = ["EXERCISES", "Exercise", "check", "is_right", "solution"]
 
 
 @dataclass(frozen=True)
@@ -69,10 +71,11 @@ def _matches(answer, expected, tolerance: float) -> bool:
     return any(words == str(option).strip().lower() for option in accepted)
 
 
-def check(name: str, answer) -> bool:
+def check(name: str, answer) -> None:
     """Say whether ``answer`` is right for exercise ``name``, without revealing it if not.
 
-    Prints a short verdict (the explanation, or a hint) and returns True or False.
+    Prints a short verdict: the explanation after a right answer, a hint after a wrong one.
+    It returns nothing, so a notebook cell shows the verdict alone.
 
     Raises
     ------
@@ -82,13 +85,16 @@ def check(name: str, answer) -> bool:
     exercise = _exercise(name)
     if answer is ...:
         print("✏️  Replace ... with your answer, then run the cell again.")
-        return False
-    right = _matches(answer, exercise.expected(), exercise.tolerance)
-    if right:
+    elif _matches(answer, exercise.expected(), exercise.tolerance):
         print(f"✅ Right! {exercise.explanation}".rstrip())
     else:
         print(f"❌ Not yet ({answer!r}). Hint: {exercise.hint}")
-    return right
+
+
+def is_right(name: str, answer) -> bool:
+    """Whether ``answer`` is right for exercise ``name`` (``check`` without the printing)."""
+    exercise = _exercise(name)
+    return answer is not ... and _matches(answer, exercise.expected(), exercise.tolerance)
 
 
 def solution(name: str):
@@ -97,8 +103,6 @@ def solution(name: str):
 
 
 # -- Lessons 0-4 ---------------------------------------------------------------------------
-
-from .. import engine as _engine  # noqa: E402  (lessons 0-4 compute their answers with it)
 
 _add(
     "welcome-shortest-path",
@@ -198,25 +202,24 @@ def _lookahead_update() -> float:
 
 # -- Lessons 5-9 ---------------------------------------------------------------------------
 
-from .. import engine as _qw  # noqa: E402  (lessons 5-9 compute their answers with it)
-
 
 def _q_star(preset: str, x: int, y: int, action: str, gamma: float = 0.9, **rules) -> float:
     """Q*((x, y), action) of a preset, optionally with changed rules (slip=...)."""
-    world = _qw.presets.load(preset)
+    world = _engine.presets.load(preset)
     world = world.with_rules(**rules) if rules else world
-    return float(_qw.value_iteration(world, gamma=gamma)[world.state_of(x, y), _qw.Action[action]])
+    q_star = _engine.value_iteration(world, gamma=gamma)
+    return float(q_star[world.state_of(x, y), _engine.Action[action]])
 
 
 def _pit_probability(preset: str, x: int, y: int, action: str, slip: float) -> float:
     """The chance that ``action`` from (x, y) ends in a pit when moves slip with ``slip``."""
-    world = _qw.presets.load(preset).with_rules(slip=slip)
-    outcomes = world.outcomes(world.state_of(x, y), _qw.Action[action])
+    world = _engine.presets.load(preset).with_rules(slip=slip)
+    outcomes = world.outcomes(world.state_of(x, y), _engine.Action[action])
     return sum(p for p, s2, _, _ in outcomes if world.pits[s2])
 
 
 def _epsilon_after(episodes: int, epsilon: float, decay: float, floor: float) -> float:
-    learner = _qw.QLearner(1, epsilon=epsilon, epsilon_decay=decay, epsilon_min=floor)
+    learner = _engine.QLearner(1, epsilon=epsilon, epsilon_decay=decay, epsilon_min=floor)
     for _ in range(episodes):
         learner.end_episode()
     return learner.epsilon
@@ -224,7 +227,7 @@ def _epsilon_after(episodes: int, epsilon: float, decay: float, floor: float) ->
 
 def _td_error(old_q: float, reward: float, best_next: float, gamma: float) -> float:
     """The TD error of one Q-learning update, computed by a QLearner (states 0 -> 1)."""
-    learner = _qw.QLearner(2, alpha=0.1, gamma=gamma)
+    learner = _engine.QLearner(2, alpha=0.1, gamma=gamma)
     learner.q[0, 0], learner.q[1] = old_q, best_next
     return learner.update(0, 0, reward, 1, terminated=False).td_error
 
@@ -239,7 +242,7 @@ _add(
 )
 _add(
     "greedy-share",
-    lambda: 1 - 0.3 + 0.3 / len(_qw.Action),
+    lambda: 1 - 0.3 + 0.3 / len(_engine.Action),
     "There are two ways to end up taking the best action: exploiting (probability 1 - ε), or "
     "exploring and drawing the best action by chance (ε times 1 in 4).",
     "0.7 + 0.3 × 1/4 = 0.775: exploring does not exclude the best action.",
@@ -285,8 +288,8 @@ _add(
 _add(
     "edge-path-length",
     lambda: round(
-        -_qw.value_iteration(_qw.presets.load("CliffWalking"), gamma=1.0).max(axis=1)[
-            _qw.presets.load("CliffWalking").start
+        -_engine.value_iteration(_engine.presets.load("CliffWalking"), gamma=1.0).max(axis=1)[
+            _engine.presets.load("CliffWalking").start
         ]
     ),
     "Count on the picture: one move up from the start, then along the row above the cliff to "

@@ -83,6 +83,12 @@ Q0 = 0.1  # below this magnitude the log scale is nearly linear
 FLOOR = 0.30  # brightness of the smallest non-zero value
 ZERO_BRIGHTNESS = 0.18  # "all-zero Q shows as dim cyan"
 
+# CELL_RGB as an array indexed by cell kind, and the kinds that carry a glyph: painting looks
+# cells up in these instead of looping over every cell in Python (that loop cost more than
+# sending the frame).
+_PALETTE = np.array([CELL_RGB[Cell(k)] for k in range(len(Cell))], dtype=np.uint8)
+_GLYPH_KINDS = np.array(sorted(int(kind) for kind in CELL_GLYPHS))
+
 
 def has_values(world: GridWorld) -> np.ndarray:
     """The cells whose Q values are drawn: every cell the agent can stand on.
@@ -212,13 +218,11 @@ class CellLayer:
 def cell_layer(world: GridWorld, grid: Layout) -> CellLayer:
     """Every cell's square and glyph."""
     kinds = world.cells.ravel()
-    palette = np.array([CELL_RGB[Cell(k)] for k in range(len(Cell))], dtype=np.uint8)
     glyphs = tuple(
-        (float(grid.centres[s, 0]), float(grid.centres[s, 1]), CELL_GLYPHS[Cell(int(kind))])
-        for s, kind in enumerate(kinds)
-        if Cell(int(kind)) in CELL_GLYPHS
+        (float(grid.centres[s, 0]), float(grid.centres[s, 1]), CELL_GLYPHS[Cell(int(kinds[s]))])
+        for s in np.flatnonzero(np.isin(kinds, _GLYPH_KINDS))
     )
-    return CellLayer(origins=grid.origins, size=grid.cell_size, rgb=palette[kinds], glyphs=glyphs)
+    return CellLayer(origins=grid.origins, size=grid.cell_size, rgb=_PALETTE[kinds], glyphs=glyphs)
 
 
 @dataclass(frozen=True)
@@ -268,7 +272,7 @@ def value_layer(
     values = q[states]
 
     best = values.max(axis=1) if len(states) else np.zeros(0)
-    base = np.array([CELL_RGB[Cell(int(k))] for k in world.cells.ravel()[states]], dtype=float)
+    base = _PALETTE[world.cells.ravel()[states]].astype(float)
     heat = heat_rgb(base.reshape(-1, 3), best, scale)
     return ValueLayer(
         states=states,
@@ -360,11 +364,10 @@ def marks(world: GridWorld, grid: Layout) -> tuple[Mark, ...]:
     top-left corner, the one place no triangle reaches.
     """
     size = grid.cell_size
+    kinds = world.cells.ravel()
     out = []
-    for (x, y), kind in zip(grid.origins, world.cells.ravel(), strict=True):
-        kind = Cell(int(kind))
-        if kind not in CELL_GLYPHS:
-            continue
+    for state in np.flatnonzero(np.isin(kinds, _GLYPH_KINDS)):
+        (x, y), kind = grid.origins[state], Cell(int(kinds[state]))
         if kind == Cell.START:
             out.append(
                 Mark(float(x) + 0.16 * size, float(y) + 0.16 * size, 0.22 * size, CELL_GLYPHS[kind])

@@ -98,7 +98,7 @@ def test_sarsa_saved_between_choosing_and_acting_takes_the_chosen_action(tmp_pat
 
 def test_saved_q_is_bit_exact_for_awkward_floats(tmp_path):
     sim = trained()
-    open_rows = ~(sim.world.terminal | sim.world.wall)
+    open_rows = ~(sim.world.terminal | sim.world.wall | sim.world.pits)
     awkward = np.array([0.1 + 0.2, 1e-300, -5e-324, 2.0**-1074, 1 / 3])
     sim.learner.q[open_rows, 0] = np.resize(awkward, int(open_rows.sum()))
     sim.save(tmp_path / "q.json")
