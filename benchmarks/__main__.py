@@ -5,10 +5,15 @@ from __future__ import annotations
 
 import sys
 
-from . import bench_engine, bench_memory, bench_paint
+from . import bench_browser, bench_engine, bench_memory, bench_paint
 from .harness import header
 
-SUITES = {"engine": bench_engine, "memory": bench_memory, "paint": bench_paint}
+SUITES = {
+    "engine": bench_engine,
+    "memory": bench_memory,
+    "paint": bench_paint,
+    "browser": bench_browser,
+}
 
 
 def main(argv: list[str]) -> int:

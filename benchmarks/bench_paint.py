@@ -12,8 +12,10 @@ Measured on open ``n × n`` worlds (``S`` top left, ``G`` bottom right) built wi
   square, ``fill_polygon`` per triangle, a ``fill_style`` before each), as the baseline;
 - the first frame (all four layers: the map and its glyphs too), sent on display, reload and
   map edits;
-- the bytes per step while stepping slowly (one paint per step after some training): only
-  the cell just left and the overlay are sent, so this should not grow with the grid.
+- the bytes per step while stepping slowly (one paint per step, from a seeded Q so every
+  step changes a value): only the cell just left and the overlay are sent, so this should
+  not grow with the grid. Frames where the colour scale changed (a full repaint) are left
+  out and counted.
 
 Bytes are what ipycanvas hands to its comm (the message's JSON content plus the command
 buffer and the array buffers), recorded by replacing the canvas manager's ``send``. Both
@@ -30,6 +32,7 @@ import statistics
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -60,9 +63,12 @@ def open_world(n: int) -> qw.GridWorld:
 
 def varied_q(world: qw.GridWorld, seed: int = 0) -> np.ndarray:
     """Seeded Q values of both signs and many magnitudes in every open cell (0 elsewhere)."""
+    from qwidget.widget.scene import has_values
+
     rng = np.random.default_rng(seed)
-    q = rng.normal(0.0, 1.0, (world.n_states, 4)) * 10.0 ** rng.uniform(-2, 1.5, (world.n_states, 1))
-    q[~qw.widget.scene.has_values(world)] = 0.0
+    magnitude = 10.0 ** rng.uniform(-2.0, 1.5, (world.n_states, 1))  # 0.01 to 30
+    q = rng.normal(0.0, 1.0, (world.n_states, 4)) * magnitude
+    q[~has_values(world)] = 0.0
     return q
 
 
@@ -142,16 +148,22 @@ class NaivePainter:
 
         self.grid = scene.layout(world, cell_size)
         self.canvas = MultiCanvas(4, width=self.grid.width + 1, height=self.grid.height + 1)
+        self.with_map = True
 
-    def paint(self, view, with_map: bool) -> None:
+    def forget(self) -> None:
+        """Paint the map again with the next frame."""
+        self.with_map = True
+
+    def paint(self, view) -> None:
         from qwidget.widget import scene
         from qwidget.widget.canvas import EMOJI_FONT, frame
 
         world, q, grid = view.world, np.asarray(view.q, dtype=float), self.grid
         values = scene.value_layer(world, q, grid)
         top = scene.overlay(world, grid, view.agent, list(view.trail))
-        cells = scene.cell_layer(world, grid) if with_map else None
-        marks = scene.marks(world, grid) if with_map else ()
+        cells = scene.cell_layer(world, grid) if self.with_map else None
+        marks = scene.marks(world, grid) if self.with_map else ()
+        self.with_map = False
         size = grid.cell_size - 1
         with frame(self.canvas):
             if cells is not None:
@@ -218,9 +230,17 @@ class Setting:
 
 
 def ours(setting: Setting):
+    """Our painter, showing the second view: painting the first repaints the value layer."""
     from qwidget.widget.canvas import GridPainter
 
     painter = GridPainter(setting.world)
+    painter.paint(setting.views[1])
+    return painter
+
+
+def naive(setting: Setting, cell_size: int) -> NaivePainter:
+    """The naive painter in the same state."""
+    painter = NaivePainter(setting.world, cell_size)
     painter.paint(setting.views[1])
     return painter
 
@@ -247,111 +267,106 @@ def check_full(setting: Setting) -> None:
             raise RuntimeError(f"expected a full value-layer frame, got {shown}")
 
 
-def frame_rows() -> tuple[list[Row], list[Row]]:
-    times, first_times, sent, first_sent = {}, {}, {}, {}
-    naive_rate = naive_ratio = naive_bytes = None
-    naive_first = naive_first_bytes = None
-    with recording() as record:
-        for n in SIZES:
-            setting = Setting.of(n)
-            check_full(setting)
-            contenders = {
-                "ours": (lambda s=setting: ours(s), lambda p, s=setting: paint_frames(p, s.views)),
-                "first": (
-                    lambda s=setting: ours(s),
-                    lambda p, s=setting: first_frames(p, s.views),
-                ),
-            }
-            if n == SIZES[-1]:
-                size = ours(setting).grid.cell_size
-                contenders["naive"] = (
-                    lambda s=setting: NaivePainter(s.world, size),
-                    lambda p, s=setting: naive_frames(p, s.views, False),
-                )
-                contenders["naive first"] = (
-                    lambda s=setting: NaivePainter(s.world, size),
-                    lambda p, s=setting: naive_frames(p, s.views, True),
-                )
-            rates = rounds(contenders, REPEATS)
-            record.clear()  # the timed frames were recorded too; measure one of each below
-            times[n], first_times[n] = 1 / median(rates["ours"]), 1 / median(rates["first"])
-            painter = ours(setting)
-            record.clear()
-            painter.paint(setting.views[0])
-            sent[n] = record.bytes
-            record.clear()
-            painter.forget()
-            painter.paint(setting.views[0])
-            first_sent[n] = record.bytes
-            if "naive" in rates:
-                naive_rate = median(rates["naive"])
-                naive_ratio = paired_ratio(rates["ours"], rates["naive"])
-                naive_first = median(rates["naive first"])
-                naive_first_ratio = paired_ratio(rates["first"], rates["naive first"])
-                naive = NaivePainter(setting.world, size)
-                record.clear()
-                naive.paint(setting.views[0], with_map=False)
-                naive_bytes = record.bytes
-                record.clear()
-                naive.paint(setting.views[0], with_map=True)
-                naive_first_bytes = record.bytes
-            record.clear()
+@dataclass
+class Costs:
+    """Seconds and bytes of one full frame and of one first frame, for one painter and size."""
 
-    big, small = SIZES[-1], SIZES[0]
+    full_seconds: list[float]  # per frame, one per round
+    first_seconds: list[float]
+    full_bytes: int
+    first_bytes: int
+
+
+def measure_costs(n: int, with_naive: bool) -> dict[str, Costs]:
+    """Time our painter (and the naive one) in turn within each round; record one of each."""
+    setting = Setting.of(n)
+    check_full(setting)
+    size = ours(setting).grid.cell_size
+    painters = {"ours": (partial(ours, setting), FRAMES)}
+    if with_naive:
+        painters["naive"] = (partial(naive, setting, size), NAIVE_FRAMES)
+    contenders = {}
+    for name, (make, frames) in painters.items():
+        contenders[name, "full"] = (make, partial(paint_frames, views=setting.views, frames=frames))
+        contenders[name, "first"] = (
+            make,
+            partial(first_frames, views=setting.views, frames=frames),
+        )
+    with recording() as record:
+        rates = rounds(contenders, REPEATS)
+        costs = {}
+        for name, (make, _) in painters.items():
+            sent = []
+            for frame in (paint_frames, first_frames):
+                painter = make()
+                record.clear()
+                frame(painter, setting.views, frames=1)
+                sent.append(record.bytes)
+            costs[name] = Costs(
+                [1 / r for r in rates[name, "full"]],
+                [1 / r for r in rates[name, "first"]],
+                *sent,
+            )
+            record.clear()
+    return costs
+
+
+def frame_rows() -> tuple[list[Row], list[Row]]:
+    costs = {n: measure_costs(n, with_naive=n == SIZES[-1]) for n in SIZES}
+    small, big = SIZES[0], SIZES[-1]
+    ours_of = {n: costs[n]["ours"] for n in SIZES}
+    naive = costs[big]["naive"]
     cells = {n: n * n for n in SIZES}
-    per_cell_growth = (times[big] / cells[big]) / (times[small] / cells[small])
+    ms = {n: median(ours_of[n].full_seconds) * 1e3 for n in SIZES}
     full, first = [], []
     for n in SIZES:
-        ms = times[n] * 1e3
-        row = Row(f"Python time per full frame, {n}×{n}", f"{ms:.3f} ms")
+        row = Row(f"Python time per full frame, {n}×{n}", f"{ms[n]:.3f} ms")
         if n == big:
-            row.baseline = f"naive per-shape {1e3 / naive_rate:.1f} ms"
-            row.ratio = f"{naive_ratio:.0f}× faster"
+            ratio = paired_ratio(naive.full_seconds, ours_of[n].full_seconds)
+            row.baseline = f"naive per-shape {median(naive.full_seconds) * 1e3:.1f} ms"
+            row.ratio = f"{ratio:.0f}× faster"
             row.target = f"≤ {TIME_TARGET_MS:g} ms"
-            row.met = ms <= TIME_TARGET_MS
+            row.met = ms[n] <= TIME_TARGET_MS
         full.append(row)
+    growth = (ms[big] / cells[big]) / (ms[small] / cells[small])
     full.append(
         Row(
             f"  growth {small}×{small} → {big}×{big}",
-            f"time ×{times[big] / times[small]:.2f} for cells ×{cells[big] / cells[small]:.0f}",
+            f"time ×{ms[big] / ms[small]:.2f} for cells ×{cells[big] / cells[small]:.0f}",
             "",
-            f"{per_cell_growth:.2f} per cell",
+            f"{growth:.2f} per cell",
             "≤ 1 per cell",
-            per_cell_growth <= 1.0,
+            growth <= 1.0,
         )
     )
     for n in SIZES:
-        per_cell = sent[n] / cells[n]
-        row = Row(f"bytes per full frame, {n}×{n}", f"{sent[n]:,} B = {per_cell:.1f} B/cell")
-        if n == big:
-            row.baseline = f"naive {naive_bytes:,} B = {naive_bytes / cells[n]:.0f} B/cell"
-            row.ratio = f"{naive_bytes / sent[n]:.1f}× fewer"
-            row.target = f"≤ {BYTES_TARGET} B/cell"
-            row.met = per_cell <= BYTES_TARGET
-        full.append(row)
-
-    for n in SIZES:
-        row = Row(
-            f"first frame (all 4 layers), {n}×{n}",
-            f"{first_times[n] * 1e3:.3f} ms, {first_sent[n] / cells[n]:.1f} B/cell",
-        )
+        sent = ours_of[n].full_bytes
+        row = Row(f"bytes per full frame, {n}×{n}", f"{sent:,} B = {sent / cells[n]:.1f} B/cell")
         if n == big:
             row.baseline = (
-                f"naive {1e3 / naive_first:.1f} ms, {naive_first_bytes / cells[n]:.0f} B/cell"
+                f"naive {naive.full_bytes:,} B = {naive.full_bytes / cells[n]:.0f} B/cell"
             )
-            row.ratio = f"{naive_first_ratio:.0f}× faster"
+            row.ratio = f"{naive.full_bytes / sent:.1f}× fewer"
+            row.target = f"≤ {BYTES_TARGET} B/cell"
+            row.met = sent / cells[n] <= BYTES_TARGET
+        full.append(row)
+    for n in SIZES:
+        first_ms = median(ours_of[n].first_seconds) * 1e3
+        per_cell = ours_of[n].first_bytes / cells[n]
+        row = Row(
+            f"first frame (all 4 layers), {n}×{n}", f"{first_ms:.3f} ms, {per_cell:.1f} B/cell"
+        )
+        if n == big:
+            ratio = paired_ratio(naive.first_seconds, ours_of[n].first_seconds)
+            row.baseline = (
+                f"naive {median(naive.first_seconds) * 1e3:.1f} ms, "
+                f"{naive.first_bytes / cells[n]:.0f} B/cell"
+            )
+            row.ratio = f"{ratio:.0f}× faster"
             row.target = f"≤ {TIME_TARGET_MS:g} ms, ≤ {BYTES_TARGET} B/cell"
-            row.met = (
-                first_times[n] * 1e3 <= TIME_TARGET_MS and first_sent[n] / cells[n] <= BYTES_TARGET
-            )
+            row.met = first_ms <= TIME_TARGET_MS and per_cell <= BYTES_TARGET
         first.append(row)
     return full, first
-
-
-def naive_frames(painter: NaivePainter, views, with_map: bool) -> int:
-    for i in range(NAIVE_FRAMES):
-        painter.paint(views[i % 2], with_map)
-    return NAIVE_FRAMES
 
 
 @dataclass

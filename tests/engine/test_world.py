@@ -9,6 +9,7 @@ import pytest
 
 import qwidget as qw
 from qwidget import Action, Cell, GridWorld, Rewards
+from qwidget.engine.world import MOVES
 
 UP, DOWN, LEFT, RIGHT = Action.UP, Action.DOWN, Action.LEFT, Action.RIGHT
 
@@ -441,3 +442,15 @@ def test_positions_states_and_actions_out_of_range(call, message):
     world = GridWorld.from_text("S..\n..G")
     with pytest.raises(ValueError, match=message):
         call(world)
+
+
+def test_a_large_world_builds_the_same_tables_as_the_move_rules():
+    text = "\n".join(["S" + "." * 19] + ["." * 20] * 18 + ["." * 19 + "G"])
+    world = GridWorld.from_text(text)
+    for state in range(world.n_states - 1):  # the goal is terminal: no moves from it
+        x, y = world.position(state)
+        for action, (dx, dy) in enumerate(MOVES):
+            inside = 0 <= x + dx < 20 and 0 <= y + dy < 20
+            expected = world.state_of(x + dx, y + dy) if inside else state
+            assert world.next_state[state, action, 0] == expected
+            assert world.step(state, action)[0] == expected
