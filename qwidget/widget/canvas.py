@@ -34,6 +34,9 @@ LAYERS = ("cells", "values", "marks", "overlay")
 EMOJI_FONT = "'Noto Color Emoji', 'Apple Color Emoji', 'Segoe UI Emoji', sans-serif"
 TEXT_FONT = "system-ui, -apple-system, 'Segoe UI', sans-serif"
 _NO_POLYGONS = np.zeros((0, 3, 2), dtype=np.float32)
+#: The cell sizes (pixels) a painter accepts: below 8 nothing is legible, and above 256 a
+#: grid of any size quickly outgrows what a browser canvas can hold (and shows blank).
+CELL_SIZES = (8, 256)
 
 
 def _css(rgb: Sequence[int], alpha: float = 1.0) -> str:
@@ -118,6 +121,16 @@ class GridPainter:
     """
 
     def __init__(self, world: GridWorld, cell_size: int | None = None, target: int = 480) -> None:
+        low, high = CELL_SIZES
+        if cell_size is not None and not (
+            isinstance(cell_size, (int, np.integer))
+            and not isinstance(cell_size, bool)
+            and low <= cell_size <= high
+        ):
+            raise ValueError(
+                f"cell_size must be a whole number of pixels from {low} to {high} (or None for "
+                f"the default), got {cell_size!r}"
+            )
         self.cell_size, self.target = cell_size, target
         self.grid = self._layout(world)
         width, height = self.grid.width + 1, self.grid.height + 1
@@ -182,7 +195,7 @@ class GridPainter:
 
         with frame(self.canvas):
             if cells is not None:
-                self._draw_cells(cells, marks)
+                self._draw_cells(cells, marks, ~scene.has_values(world))
             if full:
                 self.canvas[1].clear()
             if len(values.states):
@@ -200,14 +213,17 @@ class GridPainter:
         # Each square leaves its top and left pixel row to the grid line beneath.
         return origins[:, 0] + 1, origins[:, 1] + 1, self.grid.cell_size - 1
 
-    def _draw_cells(self, cells: scene.CellLayer, marks: Sequence[scene.Mark]) -> None:
+    def _draw_cells(
+        self, cells: scene.CellLayer, marks: Sequence[scene.Mark], closed: np.ndarray
+    ) -> None:
         bottom, labels = self.canvas[0], self.canvas[2]
         grid = self.grid
         bottom.clear()
         bottom.fill_style = _css(scene.GRID_LINE_RGB)
         bottom.fill_rect(0, 0, grid.width + 1, grid.height + 1)
-        x, y, size = self._squares(cells.origins)
-        bottom.fill_styled_rects(x, y, size, size, cells.rgb)
+        # Only walls, pits and goals: the value layer's opaque squares cover every open cell.
+        x, y, size = self._squares(cells.origins[closed])
+        bottom.fill_styled_rects(x, y, size, size, cells.rgb[closed])
         # The glyphs are text, one fill_text each: there is no batched text call. That is
         # fine because this layer is repainted only when the map changes, never per step.
         labels.clear()
