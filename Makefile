@@ -8,19 +8,27 @@ BIN      := $(VENV)/bin
 CHROMIUM := /usr/bin/chromium
 EMOJI_FONT := /usr/share/fonts/truetype/noto/NotoColorEmoji.ttf
 SUDO     := $(if $(filter 0,$(shell id -u)),,sudo)
-# JupyterLab settings that keep the news/update toasts off the pages the browser tests look at.
+# JupyterLab settings: no news/update toasts over the pages the browser tests look at, and widget
+# messages on the kernel's main shell, not on subshells (with subshells, clicks on different
+# buttons may be handled out of order, and after a kernel restart JupyterLab 4.6 sends them to a
+# subshell the new kernel does not have, so they are dropped).
 OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
 NOTIFICATIONS := {"@jupyterlab/apputils-extension:notification": \
-	{"fetchNews": "false", "checkForUpdates": false}}
+	{"fetchNews": "false", "checkForUpdates": false}, \
+	"@jupyterlab/apputils-extension:kernels-settings": {"commsOverSubshells": "disabled"}}
 
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
 .DELETE_ON_ERROR:
-.PHONY: lessons test bench format clean chromium
+.PHONY: lessons app test bench format clean chromium
 
 # Open the lessons in JupyterLab (JupyterLab refuses root unless told --allow-root).
-lessons: $(VENV)/.stamp-lab
+lessons: $(VENV)/.stamp-lab $(OVERRIDES)
 	$(BIN)/jupyter lab $(if $(SUDO),,--allow-root) notebooks/
+
+# Serve the widget alone (no code) with Voilà, e.g. for a projector: http://localhost:8866
+app: $(VENV)/.stamp-lab
+	$(BIN)/voila notebooks/app.ipynb
 
 # Lint, format check, unit/property/browser tests, then the lesson notebooks with nbval.
 test: $(VENV)/.stamp-test $(OVERRIDES) chromium

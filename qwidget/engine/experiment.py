@@ -13,7 +13,8 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import secrets
+import stat
 from dataclasses import asdict
 from pathlib import Path
 
@@ -88,8 +89,9 @@ def save(sim: Simulation, path: str | os.PathLike) -> None:
         If the file cannot be written; an existing file at ``path`` is then left as it was.
     """
     text = json.dumps(to_dict(sim), allow_nan=False, indent=1)
-    target = Path(path)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent or ".")
+    # Through a symbolic link to the file it names, so the link is kept, not replaced.
+    target = Path(os.path.realpath(path))
+    handle, temporary = _new_file_beside(target)
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as file:
             file.write(text)
@@ -99,6 +101,30 @@ def save(sim: Simulation, path: str | os.PathLike) -> None:
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+def _new_file_beside(target: Path) -> tuple[int, Path]:
+    """Create an empty temporary file next to ``target``; return its descriptor and path.
+
+    Not ``tempfile.mkstemp``: its files are private (mode 0600), and renaming one over a
+    saved experiment would quietly take away everyone else's right to read it. This one
+    gets the permissions of the file it will replace, or those of any new file.
+    """
+    for _ in range(100):
+        temporary = target.with_name(f".{target.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            handle = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        try:
+            if target.exists():
+                os.chmod(temporary, stat.S_IMODE(target.stat().st_mode))
+        except BaseException:
+            os.close(handle)
+            temporary.unlink(missing_ok=True)
+            raise
+        return handle, temporary
+    raise FileExistsError(f"could not create a temporary file beside {target}")
 
 
 def load(path: str | os.PathLike) -> Simulation:
@@ -182,6 +208,9 @@ def _build(data: dict) -> Simulation:
     if learner.method == "double-q":
         learner.q_a[:] = _table("q_a", lrn["q_a"], shape)
         learner.q_b[:] = _table("q_b", lrn["q_b"], shape)
+        # Double Q-learning acts on the mean of its two tables; every update keeps it so.
+        if not np.array_equal(learner.q, 0.5 * (learner.q_a + learner.q_b)):
+            raise ValueError("q must be the mean of q_a and q_b for double-q")
     visits = _table("visits", lrn["visits"], shape)
     if np.any(visits < 0) or np.any(visits != np.round(visits)) or np.any(visits > 2**53):
         raise ValueError("visits must be non-negative whole numbers")
@@ -229,6 +258,11 @@ def _build(data: dict) -> Simulation:
         raise ValueError(
             f"step_in_episode {step_in_episode} must be below max_steps ({sim.max_steps}): "
             "an episode that long has already ended"
+        )
+    if len(trail) > step_in_episode + 1:
+        raise ValueError(
+            f"the trail has {len(trail)} states but the episode has taken only "
+            f"{step_in_episode} steps"
         )
     total_steps = _count("total_steps", s["total_steps"])
     if total_steps < sum(lengths) + step_in_episode:

@@ -9,6 +9,11 @@ state and repaints what changed.
 Running is an asyncio task on the kernel's event loop that sleeps between steps, so clicks,
 sliders and Pause are handled while it runs. Errors raised by a callback are printed in the
 widget's error area instead of being lost in the kernel's log.
+
+Callbacks may run in several threads at once: with ipykernel 7, JupyterLab sends widget
+messages on a kernel subshell, a thread of its own with its own event loop, while cells run
+in the main thread. Every entry point therefore holds one lock while it touches the engine or
+paints, and a task is only ever cancelled or woken from its own loop's thread.
 """
 
 from __future__ import annotations
@@ -17,9 +22,11 @@ import asyncio
 import contextlib
 import functools
 import math
+import numbers
+import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import ipywidgets as widgets
@@ -28,6 +35,7 @@ from traitlets import Bool, CInt, Float, TraitError, Unicode, observe, validate
 
 from ..engine import presets
 from ..engine.agents import METHODS, QLearner
+from ..engine.randomness import check_seed
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import PIT_MODES, Cell, GridWorld
 from . import panels
@@ -37,13 +45,86 @@ from .controls import SPEED_MAX, TOOLS, build_controls
 __all__ = ["QLearningWidget"]
 
 CUSTOM = "Custom"
-#: At speed 0, step for this long (seconds of wall time) before painting one frame...
+#: At speed 0, step for at most this long (seconds of wall time) before painting a frame...
 FAST_FRAME = 0.03
-#: ...then give the kernel and the browser this long to handle clicks and draw.
-FAST_PAUSE = 0.02
+#: ...then give the kernel and the browser this long to handle clicks and draw. A frame
+#: should take FAST_FRAME + FAST_PAUSE (25 frames/s): painting, sending and handling messages
+#: take time too, more on a busy machine, so the stepping gets what they leave, down to a
+#: quarter of FAST_FRAME (python -m benchmarks browser measures the frames/s).
+FAST_PAUSE = 0.01
 #: The grid's width in pixels when no cell size is given.
 GRID_TARGET = 440
 RIGHT_WIDTH = 468
+
+
+class _Number(Float):
+    """A float trait that refuses booleans: ``alpha = True`` is a slip, not 1.0."""
+
+    def validate(self, obj, value):
+        if isinstance(value, bool):
+            raise TraitError(f"{self.name} must be a number, got {value!r}")
+        return super().validate(obj, value)
+
+
+class _Milliseconds(CInt):
+    """The speed: a whole number of milliseconds (a float is rounded down), never a bool."""
+
+    def validate(self, obj, value):
+        if isinstance(value, bool) or not (
+            isinstance(value, numbers.Real) and math.isfinite(value)
+        ):
+            raise TraitError(
+                f"speed must be in [0, {SPEED_MAX}] milliseconds per step, got {value!r}"
+            )
+        return super().validate(obj, value)
+
+
+class _Name(Unicode):
+    """A string trait naming one of a few choices; a non-string gets the list of them."""
+
+    def __init__(self, default: str, choices: Callable[[], Iterable[str]], **kwargs) -> None:
+        super().__init__(default, **kwargs)
+        self._choices = choices
+
+    def validate(self, obj, value):
+        if not isinstance(value, str):
+            allowed = ", ".join(self._choices())
+            raise TraitError(f"{self.name} must be one of {allowed}, got {value!r}")
+        return super().validate(obj, value)
+
+
+#: Held while anything touches an engine or paints. One lock for every widget: the canvas
+#: manager that batches drawing commands is shared by all canvases.
+_LOCK = threading.RLock()
+
+
+def _serialized(method: Callable) -> Callable:
+    """``method`` run while holding ``_LOCK``."""
+
+    @functools.wraps(method)
+    def locked(*args, **kwargs):
+        with _LOCK:
+            return method(*args, **kwargs)
+
+    return locked
+
+
+def _soon(task: asyncio.Task, action: Callable[[], object]) -> None:
+    """Call ``action`` now if this thread runs ``task``'s loop, else from that loop, soon.
+
+    asyncio is not thread-safe: cancelling a task or setting an event from another thread
+    (a subshell's callback, a cell) must go through ``call_soon_threadsafe``.
+    """
+    loop = task.get_loop()
+    try:
+        here = asyncio.get_running_loop()
+    except RuntimeError:
+        here = None
+    if here is loop:
+        action()
+        return
+    with contextlib.suppress(RuntimeError):  # that loop has closed: nothing left to do
+        loop.call_soon_threadsafe(action)
 
 
 def _unit(name: str, value: float, low: float = 0.0, open_low: bool = False) -> float:
@@ -66,7 +147,7 @@ class QLearningWidget(widgets.VBox):
         Learning rate in (0, 1], discount in [0, 1], exploration rate in [0, 1].
     speed : int
         Milliseconds per step while running, 0 to 1000; 0 runs as fast as possible, painting
-        one frame per ~30 ms of stepping.
+        about 25 frames a second.
     seed : int, optional
         Seeds the learner; the same seed replays the same run, also after Reset All.
     world : GridWorld, optional
@@ -101,19 +182,29 @@ class QLearningWidget(widgets.VBox):
     >>> w.train(200); w.step()   # Q-update panel shows the arithmetic of that step
     """
 
-    alpha = Float(0.1, help="Learning rate α, in (0, 1].")
-    gamma = Float(0.9, help="Discount factor γ, in [0, 1].")
-    epsilon = Float(0.3, help="Exploration rate ε, in [0, 1]: the chance of a random action.")
-    speed = CInt(200, help=f"Milliseconds per step while running, 0 (fastest) to {SPEED_MAX}.")
-    preset = Unicode("Simple", help="The environment: one of qwidget.presets.names().")
-    edit_tool = Unicode("wall", help="What clicking a cell toggles: wall, pit, goal or empty.")
+    alpha = _Number(0.1, help="Learning rate α, in (0, 1].")
+    gamma = _Number(0.9, help="Discount factor γ, in [0, 1].")
+    epsilon = _Number(0.3, help="Exploration rate ε, in [0, 1]: the chance of a random action.")
+    speed = _Milliseconds(
+        200, help=f"Milliseconds per step while running, 0 (fastest) to {SPEED_MAX}."
+    )
+    preset = _Name("Simple", presets.names, help="The environment: one of qwidget.presets.names().")
+    edit_tool = _Name(
+        "wall",
+        lambda: [name for name, _ in TOOLS],
+        help="What clicking a cell toggles: wall, pit, goal or empty.",
+    )
     running = Bool(False, help="Whether the agent is stepping on its own.")
-    method = Unicode("q-learning", help="The update rule: " + ", ".join(METHODS) + ".")
+    method = _Name(
+        "q-learning", lambda: METHODS, help="The update rule: " + ", ".join(METHODS) + "."
+    )
     decay_epsilon = Bool(False, help="Multiply ε by epsilon_decay after each episode.")
-    epsilon_decay = Float(0.99, help="Factor applied to ε after each episode, in [0, 1].")
-    epsilon_min = Float(0.01, help="Floor that decay never takes ε below, in [0, 1].")
-    slip = Float(0.0, help="Chance in [0, 1] that a move slides to a perpendicular direction.")
-    pit_mode = Unicode("terminal", help="What a pit does: 'terminal' or 'restart'.")
+    epsilon_decay = _Number(0.99, help="Factor applied to ε after each episode, in [0, 1].")
+    epsilon_min = _Number(0.01, help="Floor that decay never takes ε below, in [0, 1].")
+    slip = _Number(0.0, help="Chance in [0, 1] that a move slides to a perpendicular direction.")
+    pit_mode = _Name(
+        "terminal", lambda: PIT_MODES, help="What a pit does: 'terminal' or 'restart'."
+    )
     show_policy = Bool(False, help="Draw the greedy action of every cell.")
 
     def __init__(
@@ -147,9 +238,10 @@ class QLearningWidget(widgets.VBox):
         self._curve_key: tuple[int, int] | None = None
         self._legend_scale: float | None = None
         self._custom_world: GridWorld | None = None
-        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
-            raise TraitError(f"seed must be a non-negative integer or None, got {seed!r}")
-        self.seed = seed
+        try:
+            self.seed = check_seed(seed)
+        except ValueError as error:
+            raise TraitError(str(error)) from None
 
         if simulation is not None:
             if not isinstance(simulation, Simulation):
@@ -322,6 +414,7 @@ class QLearningWidget(widgets.VBox):
             if not pushing and getattr(self, name) != change["new"]:
                 setattr(self, name, change["new"])
 
+        @_serialized
         def to_control(change) -> None:
             nonlocal pushing
             if control.value != change["new"]:
@@ -357,12 +450,14 @@ class QLearningWidget(widgets.VBox):
         """The current (possibly edited) world."""
         return self._simulation.world
 
+    @_serialized
     def step(self) -> StepRecord:
         """Take one step, repaint, and return its record (what the panels show)."""
         record = self._simulation.step()
         self.render()
         return record
 
+    @_serialized
     def run(self) -> None:
         """Start stepping on the kernel's event loop; nothing happens if already running.
 
@@ -373,15 +468,18 @@ class QLearningWidget(widgets.VBox):
         """
         self.running = True
 
+    @_serialized
     def pause(self) -> None:
         """Stop stepping (the current step finishes first)."""
         self.running = False
 
+    @_serialized
     def reset_agent(self) -> None:
         """Put the agent back on the start; Q, ε and the counters are kept."""
         self._simulation.reset_agent()
         self.render()
 
+    @_serialized
     def reset_all(self) -> None:
         """Pause and forget everything learned: Q, ε, counters, history, the curve."""
         self.pause()
@@ -391,6 +489,7 @@ class QLearningWidget(widgets.VBox):
         self._say("Everything was reset: Q back to 0, episode 0.")
         self.render()
 
+    @_serialized
     def set_cell(self, x: int, y: int, kind: str | Cell) -> Cell:
         """Toggle cell ``(x, y)`` to ``kind`` (or back to empty if it already is ``kind``).
 
@@ -412,11 +511,13 @@ class QLearningWidget(widgets.VBox):
             raise ValueError(message)
         return new
 
+    @_serialized
     def restore_map(self) -> None:
         """Pause and go back to the environment's own map and rules; learning starts afresh."""
         self._load_map(self.preset)
         self._say(f"The map of {self.preset} is restored; learning starts afresh.")
 
+    @_serialized
     def train(self, episodes: int) -> np.ndarray:
         """Pause, train ``episodes`` episodes at full speed, then repaint once.
 
@@ -425,6 +526,12 @@ class QLearningWidget(widgets.VBox):
         numpy.ndarray
             Each episode's total reward.
         """
+        if (
+            isinstance(episodes, bool)
+            or not isinstance(episodes, (int, np.integer))
+            or episodes < 0
+        ):
+            raise ValueError(f"episodes must be a non-negative integer, got {episodes!r}")
         self.pause()
         self._stop_training()
         progress = self.controls.progress
@@ -440,6 +547,7 @@ class QLearningWidget(widgets.VBox):
         self._trained(len(rewards), time.perf_counter() - start)
         return rewards
 
+    @_serialized
     def save(self, path: str | Path) -> None:
         """Write the whole experiment (map, rules, parameters, Q, history) to ``path`` as JSON."""
         self._simulation.save(path)
@@ -449,6 +557,7 @@ class QLearningWidget(widgets.VBox):
         """A widget showing the experiment saved at ``path`` (``kwargs`` go to the constructor)."""
         return cls(simulation=Simulation.load(path), **kwargs)
 
+    @_serialized
     def set_simulation(self, simulation: Simulation) -> None:
         """Show and drive ``simulation`` instead (the parameter traits follow it)."""
         if not isinstance(simulation, Simulation):
@@ -465,11 +574,15 @@ class QLearningWidget(widgets.VBox):
         finally:
             self._ready = ready
 
+    @_serialized
     def render(self, full: bool = False) -> None:
         """Repaint from the engine's state: the grid (only what changed), panels, curve.
 
-        ``full=True`` assumes the browser shows nothing and repaints everything.
+        ``full=True`` assumes the browser shows nothing and repaints everything. A closed
+        widget has nothing left to paint on: the engine still works, the screen stays as is.
         """
+        if self._closed:
+            return
         sim = self._simulation
         if full:
             self.painter.forget()
@@ -503,12 +616,14 @@ class QLearningWidget(widgets.VBox):
             self._curve_key = key
             self.curve.paint(sim.episode_rewards)
 
+    @_serialized
     def close(self) -> None:
         """Stop the run loop and any training, then close the widget and its parts."""
         self._ready, self._closed = False, True
         self._cancel(self._task)
         self._cancel(self._train_task)
         self._task = self._train_task = None
+        self.running = False
         for child in _descendants(self):
             child.close()
         super().close()
@@ -580,6 +695,7 @@ class QLearningWidget(widgets.VBox):
     # -- reacting to the traits -------------------------------------------------------------
 
     @observe("alpha", "gamma", "epsilon")
+    @_serialized
     def _on_learning_param(self, change) -> None:
         if not self._ready:
             return
@@ -593,6 +709,7 @@ class QLearningWidget(widgets.VBox):
         self.render()
 
     @observe("decay_epsilon", "epsilon_decay", "epsilon_min")
+    @_serialized
     def _on_decay(self, change) -> None:
         if not self._ready:
             return
@@ -603,14 +720,16 @@ class QLearningWidget(widgets.VBox):
         self.render()
 
     @observe("speed")
+    @_serialized
     def _on_speed(self, change) -> None:
         if not self._ready:
             return
         self._show_speed()
-        if self._wake is not None:
-            self._wake.set()  # a long sleep should not delay a faster speed
+        if self._wake is not None and self._task is not None:
+            _soon(self._task, self._wake.set)  # a long sleep should not delay a faster speed
 
     @observe("preset")
+    @_serialized
     def _on_preset(self, change) -> None:
         if not self._ready:
             return
@@ -618,6 +737,7 @@ class QLearningWidget(widgets.VBox):
         self._say(f"Environment {change['new']}: learning starts afresh.")
 
     @observe("method")
+    @_serialized
     def _on_method(self, change) -> None:
         if not self._ready or self._simulation.learner.method == change["new"]:
             return
@@ -626,6 +746,7 @@ class QLearningWidget(widgets.VBox):
         self._say(f"{METHODS[change['new']]}: learning starts afresh on the same map.")
 
     @observe("slip", "pit_mode")
+    @_serialized
     def _on_rules(self, change) -> None:
         if not self._ready:
             return
@@ -636,17 +757,23 @@ class QLearningWidget(widgets.VBox):
             self.render()
 
     @observe("show_policy")
+    @_serialized
     def _on_policy(self, change) -> None:
         if self._ready:
             self.render()
 
     @observe("edit_tool")
+    @_serialized
     def _on_tool(self, change) -> None:
         if self._ready:
             self._show_tool()
 
     @observe("running")
+    @_serialized
     def _on_running(self, change) -> None:
+        if self._closed and change["new"]:
+            self.running = False
+            raise RuntimeError("this widget is closed: make a new one to run the agent")
         if not self._ready:
             return
         if change["new"]:
@@ -661,7 +788,7 @@ class QLearningWidget(widgets.VBox):
                     ) from None
                 self._stop_training()
                 self._wake = asyncio.Event()
-                self._task = loop.create_task(self._loop())
+                self._task = loop.create_task(self._loop(self._wake))
         else:
             self._cancel(self._task)
             self._task = None
@@ -671,33 +798,56 @@ class QLearningWidget(widgets.VBox):
 
     # -- the loops --------------------------------------------------------------------------
 
-    async def _loop(self) -> None:
+    async def _loop(self, wake: asyncio.Event) -> None:
         me = asyncio.current_task()
         try:
+            # Pause cancels this task, but a loop must never outlive its turn even if a
+            # cancellation is lost, so it also stops as soon as it is no longer the widget's.
+            stepped = None  # when the last fast frame's stepping ended
             while True:
-                if self.speed == 0:
-                    deadline = time.perf_counter() + FAST_FRAME
-                    while time.perf_counter() < deadline:
+                with _LOCK:  # a click or a cell in another thread waits for this frame
+                    if self._task is not me or self._closed:
+                        break
+                    fastest = self.speed == 0
+                    if fastest:
+                        began = time.perf_counter()
+                        spent = FAST_PAUSE if stepped is None else began - stepped
+                        budget = FAST_FRAME + FAST_PAUSE - spent
+                        deadline = began + min(FAST_FRAME, max(FAST_FRAME / 4, budget))
+                        while time.perf_counter() < deadline:
+                            self._simulation.step()
+                        stepped = time.perf_counter()
+                    else:
+                        stepped = None
                         self._simulation.step()
                     self.render()
+                if fastest:
                     await asyncio.sleep(FAST_PAUSE)
                 else:
-                    self._simulation.step()
-                    self.render()
-                    await self._sleep(self.speed / 1000)
+                    await self._sleep(self.speed / 1000, wake)
         except asyncio.CancelledError:
             raise
         except Exception:
             self._report()
         finally:
-            if self._task is me:
-                self._task = None
-                self.running = False
+            with _LOCK:
+                if self._task is me:
+                    self._task = None
+                    self.running = False
 
-    async def _sleep(self, seconds: float) -> None:
-        self._wake.clear()
-        with contextlib.suppress(asyncio.TimeoutError):
-            await asyncio.wait_for(self._wake.wait(), seconds)
+    @staticmethod
+    async def _sleep(seconds: float, wake: asyncio.Event) -> None:
+        """Sleep ``seconds``, or less if the speed changes (``wake`` is set).
+
+        Not ``asyncio.wait_for``: before Python 3.12 it swallows a cancellation that arrives
+        just as the wake-up does, and Pause would then leave the loop stepping on its own.
+        """
+        wake.clear()
+        waiter = asyncio.ensure_future(wake.wait())
+        try:
+            await asyncio.wait([waiter], timeout=seconds)
+        finally:
+            waiter.cancel()
 
     async def _train_loop(self, episodes: int) -> None:
         me = asyncio.current_task()
@@ -705,25 +855,34 @@ class QLearningWidget(widgets.VBox):
         done, chunk, start = 0, 1, time.perf_counter()
         try:
             while done < episodes:
-                began = time.perf_counter()
-                count = min(chunk, episodes - done)
-                self._simulation.train(count)
-                done += count
-                progress.value = done
-                # Chunks of ~0.1 s: the progress bar moves and clicks are handled in between.
-                took = time.perf_counter() - began
-                chunk = chunk * 2 if took < 0.05 else max(1, chunk // 2) if took > 0.2 else chunk
+                with _LOCK:
+                    if self._train_task is not me or self._closed:
+                        break
+                    began = time.perf_counter()
+                    count = min(chunk, episodes - done)
+                    self._simulation.train(count)
+                    done += count
+                    progress.value = done
+                    # Chunks of ~0.1 s: the progress bar moves and clicks are handled between.
+                    took = time.perf_counter() - began
+                    chunk = (
+                        chunk * 2 if took < 0.05 else max(1, chunk // 2) if took > 0.2 else chunk
+                    )
+                    self.render()  # the grid, the counters and the curve follow the training
                 await asyncio.sleep(0.001)
         except asyncio.CancelledError:
             pass  # Stop was pressed (or the widget closed): keep what was learned so far
         except Exception:
             self._report()
         finally:
-            if self._train_task is me:
-                self._train_task = None
-            if not self._closed:
-                self._show_training(False)
-                self._trained(done, time.perf_counter() - start, stopped=done < episodes)
+            with _LOCK:
+                current = self._train_task is me
+                if current:  # it ended on its own; a Stop has already reset the controls
+                    self._train_task = None
+                    if not self._closed:
+                        self._show_training(False)
+                if not self._closed and self._train_task is None:  # no newer training
+                    self._trained(done, time.perf_counter() - start, stopped=done < episodes)
 
     def _show_training(self, on: bool, episodes: int = 1) -> None:
         c = self.controls
@@ -744,13 +903,18 @@ class QLearningWidget(widgets.VBox):
         self.render()
 
     def _stop_training(self) -> None:
-        self._cancel(self._train_task)
-        self._train_task = None
+        task, self._train_task = self._train_task, None
+        if task is not None and not task.done():
+            _soon(task, task.cancel)
+            # A task cancelled before its first turn never runs its ``finally``: reset the
+            # controls here, or Run and Step would stay disabled.
+            if not self._closed:
+                self._show_training(False)
 
     @staticmethod
     def _cancel(task: asyncio.Task | None) -> None:
         if task is not None and not task.done():
-            task.cancel()
+            _soon(task, task.cancel)
 
     # -- callbacks of the controls and the canvas -------------------------------------------
 
@@ -759,11 +923,12 @@ class QLearningWidget(widgets.VBox):
 
         @functools.wraps(callback)
         def guarded(*args, **kwargs):
-            try:
-                return callback(*args, **kwargs)
-            except Exception:
-                self._report()
-                return None
+            with _LOCK:
+                try:
+                    return callback(*args, **kwargs)
+                except Exception:
+                    self._report()
+                    return None
 
         return guarded
 
@@ -865,6 +1030,7 @@ class QLearningWidget(widgets.VBox):
     def _replace(self, simulation: Simulation) -> None:
         """Drive ``simulation`` from now on and repaint everything."""
         self.pause()
+        self._stop_training()  # or it would go on training the new simulation
         self._simulation = simulation
         self._generation += 1
         self._hover = None
