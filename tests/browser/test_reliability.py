@@ -145,7 +145,16 @@ def test_a_kernel_restart_leaves_no_loop_running(notebook, lab):
         return False
 
     wait_until(lambda: gone(old_pid))  # the process that ran the loop no longer exists
-    assert int(kernel_value(nb, "__import__('os').getpid()")) != old_pid
+
+    def new_pid() -> int | None:
+        # The page reconnects to the restarted kernel in its own time; a request sent while
+        # it does may get no answer, so ask again until the new process answers.
+        try:
+            return int(nb.kernel("print(__import__('os').getpid())", timeout=5).strip())
+        except Exception:
+            return None
+
+    assert wait_until(new_pid, timeout=60) != old_pid
     assert kernel_value(nb, "'w' in globals()") == "False"
     # What the page still shows of the old widget has stopped moving.
     if nb.page.locator(".qw-stats").count():
