@@ -28,6 +28,7 @@ except ImportError as error:  # pragma: no cover - exercised by a test that hide
     ) from error
 
 from .engine.world import Action, Cell, GridWorld
+from .widget.scene import CELL_RGB
 
 __all__ = ["GridWorldEnv", "CELL_PIXELS", "ENV_ID"]
 
@@ -37,17 +38,8 @@ ENV_ID = "qwidget/GridWorld-v0"
 #: Side of one cell in ``render_mode="rgb_array"`` images.
 CELL_PIXELS = 32
 
-try:  # the widget's colours, so the picture looks like the widget's grid
-    from .widget.scene import CELL_RGB as _CELL_RGB
-except ImportError:  # pragma: no cover - only if the widget package is missing
-    _CELL_RGB = {
-        Cell.EMPTY: (38, 44, 58),
-        Cell.START: (40, 70, 120),
-        Cell.WALL: (120, 104, 92),
-        Cell.PIT: (14, 14, 18),
-        Cell.GOAL: (222, 178, 44),
-    }
-_PALETTE = np.array([_CELL_RGB[Cell(kind)] for kind in range(len(Cell))], dtype=np.uint8)
+# The widget's colours (scene.py is pure numpy), so the picture looks like the widget's grid.
+_PALETTE = np.array([CELL_RGB[Cell(kind)] for kind in range(len(Cell))], dtype=np.uint8)
 _AGENT_RGB = np.array([0, 229, 255], dtype=np.uint8)
 _GRID_LINE_RGB = np.array([18, 20, 27], dtype=np.uint8)
 
