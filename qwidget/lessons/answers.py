@@ -181,23 +181,26 @@ _add(
 )
 
 
-def _second_identical_update() -> float:
+def _first_step_learner():
+    """A learner that has made the seed's first update: Q((0,0), RIGHT) = -0.1 on Simple."""
     world = _engine.presets.load("Simple")
     learner = _engine.QLearner(world.n_states, alpha=0.1, gamma=0.9)
     start, right = world.state_of(0, 0), _engine.Action.RIGHT
     next_state, reward, terminated = world.step(start, right)
-    learner.update(start, right, reward, next_state, terminated)
-    return learner.update(start, right, reward, next_state, terminated).new_q
+    transition = (start, right, reward, next_state, terminated)  # update()'s argument order
+    learner.update(*transition)
+    return learner, transition
+
+
+def _second_identical_update() -> float:
+    learner, transition = _first_step_learner()
+    return learner.update(*transition).new_q
 
 
 def _lookahead_update() -> float:
-    world = _engine.presets.load("Simple")
-    learner = _engine.QLearner(world.n_states, alpha=0.1, gamma=0.9)
-    start, right = world.state_of(0, 0), _engine.Action.RIGHT
-    next_state, reward, terminated = world.step(start, right)
-    learner.update(start, right, reward, next_state, terminated)
-    learner.q[next_state, _engine.Action.DOWN] = 10.0
-    return learner.update(start, right, reward, next_state, terminated).new_q
+    learner, transition = _first_step_learner()
+    learner.q[transition[3], _engine.Action.DOWN] = 10.0
+    return learner.update(*transition).new_q
 
 
 # -- Lessons 5-9 ---------------------------------------------------------------------------

@@ -320,6 +320,18 @@ def test_set_params_changes_values_and_keeps_q():
     assert agent.step_size(0, 0) == 0.2
 
 
+def _params(agent):
+    return (
+        agent.alpha,
+        agent.gamma,
+        agent.epsilon,
+        agent.initial_epsilon,
+        agent.epsilon_decay,
+        agent.epsilon_min,
+        agent.alpha_exponent,
+    )
+
+
 @pytest.mark.parametrize(
     ("params", "message"),
     [
@@ -336,27 +348,10 @@ def test_set_params_changes_values_and_keeps_q():
 )
 def test_a_failed_set_params_changes_nothing(params, message):
     agent = learner()
-    before = (
-        agent.alpha,
-        agent.gamma,
-        agent.epsilon,
-        agent.initial_epsilon,
-        agent.epsilon_decay,
-        agent.epsilon_min,
-        agent.alpha_exponent,
-    )
+    before = _params(agent)
     with pytest.raises(ValueError, match=message):
         agent.set_params(**params)
-    after = (
-        agent.alpha,
-        agent.gamma,
-        agent.epsilon,
-        agent.initial_epsilon,
-        agent.epsilon_decay,
-        agent.epsilon_min,
-        agent.alpha_exponent,
-    )
-    assert after == before
+    assert _params(agent) == before
 
 
 # -- validation -------------------------------------------------------------------------------
