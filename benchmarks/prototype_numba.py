@@ -2,15 +2,16 @@
 
 It answers one question: what would the smallest extra dependency buy where numpy alone falls
 short of a target? The loop below is ``qwidget.engine.fast.run_episodes`` for Q-learning and
-Sarsa, written over arrays so numba can compile it. It consumes the learner's uniform numbers
-in the same order (they are drawn from a copy of its generator, block by block, exactly as
+Sarsa, written over arrays so numba can compile it. It consumes the learner's two random
+streams (the ε rolls and random actions from ``choices``, the tie-breaks from ``ties``) in the
+same order (each is drawn from a copy of its generator, block by block, exactly as
 ``UniformStream`` draws them), so a fresh simulation trained here ends with bit-for-bit the
 same Q table, visit counts and rewards as ``Simulation.train``; ``check()`` verifies that.
 
-A real optional extra would also write the stream's position back, handle slips from the
+A real optional extra would also write the streams' positions back, handle slips from the
 simulation's stream, the other two methods and the step-size exponent; none of that changes
 the speed. ``train_batch_numba`` runs independent runs one after another with the same kernel
-(one seeded generator per run), the statistical equivalent of ``qwidget.train_batch``.
+(seeded generators per run), the statistical equivalent of ``qwidget.train_batch``.
 
 Needs ``pip install numba``; everything here is skipped without it.
 """
@@ -33,22 +34,25 @@ def available() -> bool:
 
 def _kernel(
     next_state, reward, done, q, visits, alpha, gamma, epsilon, decay, floor, sarsa,
-    max_steps, start, episodes, uniforms, position, returns, lengths, counters,
+    max_steps, start, episodes, rolls, ties, returns, lengths, counters,
 ):  # fmt: skip
     """Run episodes until ``episodes`` are done or the uniforms run low.
 
-    Returns (all done, ε); ``counters`` gets [episodes finished, position in uniforms, steps].
-    When it runs low it stops between episodes, so the caller can refill and call again.
+    ``rolls`` and ``ties`` are the uniforms of the two streams; ``counters`` holds
+    [episodes finished, position in rolls, position in ties, steps]. Returns (all done, ε).
+    When either stream runs low it stops between episodes, so the caller can refill and call
+    again.
     Q is read entry by entry (no row views): a view costs reference counting.
     """
-    finished = counters[0]
+    finished, at_roll, at_tie = counters[0], counters[1], counters[2]
     eps = epsilon
     taken = 0
-    n = uniforms.shape[0]
     while finished < episodes:
-        # A step uses at most 4 uniforms (two choices); stop early if an episode could run out.
-        if n - position < 4 * max_steps + 8:
-            counters[0], counters[1], counters[2] = finished, position, taken
+        # A step uses at most 4 rolls and 2 tie-breaks (two choices): stop early if an
+        # episode could run out of either.
+        low = rolls.shape[0] - at_roll < 4 * max_steps + 8
+        if low or ties.shape[0] - at_tie < 2 * max_steps + 8:
+            counters[0], counters[1], counters[2], counters[3] = finished, at_roll, at_tie, taken
             return False, eps
         state, steps, total = start, 0, 0.0
         pending = -1
@@ -57,7 +61,7 @@ def _kernel(
                 action = pending
                 pending = -1
             else:
-                action, position = _choose(q, state, uniforms, position, eps)
+                action, at_roll, at_tie = _choose(q, state, rolls, at_roll, ties, at_tie, eps)
             arrived = next_state[state, action]
             gain = reward[state, action]
             terminated = done[state, action]
@@ -68,7 +72,9 @@ def _kernel(
             if sarsa:
                 future = 0.0
                 if not terminated:
-                    upcoming, position = _choose(q, arrived, uniforms, position, eps)
+                    upcoming, at_roll, at_tie = _choose(
+                        q, arrived, rolls, at_roll, ties, at_tie, eps
+                    )
                     future = q[arrived, upcoming]
                     if not truncated:
                         pending = upcoming
@@ -85,14 +91,14 @@ def _kernel(
         taken += steps
         finished += 1
         eps = max(floor, eps * decay)
-    counters[0], counters[1], counters[2] = finished, position, taken
+    counters[0], counters[1], counters[2], counters[3] = finished, at_roll, at_tie, taken
     return True, eps
 
 
-def _choose(q, state, uniforms, position, eps):
-    """ε-greedy with random ties, as QLearner.choose: (action, position after its draws)."""
-    if uniforms[position] < eps:
-        return min(int(uniforms[position + 1] * 4), 3), position + 2
+def _choose(q, state, rolls, at_roll, ties, at_tie, eps):
+    """ε-greedy with random ties, as QLearner.choose: (action, positions after its draws)."""
+    if rolls[at_roll] < eps:
+        return min(int(rolls[at_roll + 1] * 4), 3), at_roll + 2, at_tie
     best = max(max(q[state, 0], q[state, 1]), max(q[state, 2], q[state, 3]))
     count = 0
     first = -1
@@ -102,14 +108,14 @@ def _choose(q, state, uniforms, position, eps):
             if first < 0:
                 first = a
     if count == 1:
-        return first, position + 1
-    pick = min(int(uniforms[position + 1] * count), count - 1)
+        return first, at_roll + 1, at_tie
+    pick = min(int(ties[at_tie] * count), count - 1)
     for a in range(4):
         if q[state, a] == best:
             if pick == 0:
-                return a, position + 2
+                return a, at_roll + 1, at_tie + 1
             pick -= 1
-    return -1, position + 2
+    return -1, at_roll + 1, at_tie + 1
 
 
 if numba is not None:
@@ -125,29 +131,39 @@ def _tables(world):
     )
 
 
-def _train(tables, start, q, visits, generator, episodes, max_steps, params, chunk=CHUNK):
-    """Run the kernel until ``episodes`` are done, refilling uniforms from ``generator``.
+def _train(tables, start, q, visits, generators, episodes, max_steps, params, chunk=CHUNK):
+    """Run the kernel until ``episodes`` are done, refilling both streams' uniforms.
 
-    ``params`` = (alpha, gamma, epsilon, decay, floor, sarsa). Returns (returns, lengths,
-    steps, ε at the end).
+    ``generators`` = (rolls, ties); ``params`` = (alpha, gamma, epsilon, decay, floor, sarsa).
+    Returns (returns, lengths, steps, ε at the end).
     """
     alpha, gamma, eps, decay, floor, sarsa = params
-    uniforms = generator.random(chunk)
+    streams = [generator.random(chunk) for generator in generators]
     returns = np.zeros(episodes)
     lengths = np.zeros(episodes, dtype=np.int64)
-    counters = np.zeros(3, dtype=np.int64)
-    position, steps = 0, 0
+    counters = np.zeros(4, dtype=np.int64)
+    steps = 0
     while True:
         finished, eps = _kernel(
             *tables, q, visits, alpha, gamma, eps, decay, floor, sarsa, max_steps, start,
-            episodes, uniforms, position, returns, lengths, counters,
+            episodes, *streams, returns, lengths, counters,
         )  # fmt: skip
-        steps += int(counters[2])
+        steps += int(counters[3])
         if finished:
             return returns, lengths, steps, eps
-        # Keep the unused tail and append the next numbers of the same sequence.
-        uniforms = np.concatenate([uniforms[counters[1] :], generator.random(chunk)])
-        position = 0
+        # Keep each stream's unused tail and append the next numbers of the same sequence.
+        for index, generator in enumerate(generators):
+            streams[index] = np.concatenate(
+                [streams[index][counters[1 + index] :], generator.random(chunk)]
+            )
+            counters[1 + index] = 0
+
+
+def _copy(stream) -> np.random.Generator:
+    """A generator standing where ``stream`` drew its current block: the same numbers."""
+    generator = np.random.default_rng()
+    generator.bit_generator.state = stream.get_state()["generator"]
+    return generator
 
 
 def train_numba(sim, episodes: int) -> np.ndarray:
@@ -155,11 +171,9 @@ def train_numba(sim, episodes: int) -> np.ndarray:
     world, learner = sim.world, sim.learner
     if world.slip > 0 or learner.method not in ("q-learning", "sarsa") or learner.alpha_exponent:
         raise ValueError("the prototype covers Q-learning and Sarsa on non-slippery worlds")
-    if sim.total_steps or learner.rng.position:
+    streams = learner.streams
+    if sim.total_steps or streams.choices.position or streams.ties.position:
         raise ValueError("the prototype starts from a fresh simulation")
-    # A copy of the learner's generator as it was before its first block: the same numbers.
-    generator = np.random.default_rng()
-    generator.bit_generator.state = learner.rng.get_state()["generator"]
     params = (
         learner.alpha,
         learner.gamma,
@@ -168,8 +182,9 @@ def train_numba(sim, episodes: int) -> np.ndarray:
         learner.epsilon_min,
         learner.method == "sarsa",
     )
+    generators = (_copy(streams.choices), _copy(streams.ties))
     returns, _, steps, learner.epsilon = _train(
-        _tables(world), world.start, learner.q, learner.visits, generator, episodes,
+        _tables(world), world.start, learner.q, learner.visits, generators, episodes,
         sim.max_steps, params,
     )  # fmt: skip
     sim.total_steps = steps
@@ -177,14 +192,15 @@ def train_numba(sim, episodes: int) -> np.ndarray:
 
 
 def train_batch_numba(world, runs, episodes, method, alpha, gamma, epsilon, seed=0) -> int:
-    """Independent runs one after another, one seeded generator each; returns agent-steps."""
+    """Independent runs one after another, two seeded generators each; returns agent-steps."""
     tables = _tables(world)
     params = (alpha, gamma, epsilon, 1.0, 0.0, method == "sarsa")
     steps = 0
-    for generator in (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(runs)):
+    for child in np.random.SeedSequence(seed).spawn(runs):
+        generators = tuple(np.random.default_rng(grandchild) for grandchild in child.spawn(2))
         q = np.zeros((world.n_states, 4))
         visits = np.zeros((world.n_states, 4), dtype=np.int64)
-        steps += _train(tables, world.start, q, visits, generator, episodes, 1000, params, 8192)[2]
+        steps += _train(tables, world.start, q, visits, generators, episodes, 1000, params, 8192)[2]
     return steps
 
 
@@ -197,13 +213,13 @@ def check() -> bool:
         sims = [
             qw.Simulation(
                 world,
-                qw.QLearner(world.n_states, alpha=0.5, gamma=1.0, epsilon=0.1, method=method),
+                qw.QLearner(
+                    world.n_states, alpha=0.5, gamma=1.0, epsilon=0.1, method=method, seed=7
+                ),
                 max_steps=1000,
             )
             for _ in range(2)
         ]
-        for sim in sims:
-            sim.learner.rng.set_state(sims[0].learner.rng.get_state())
         expected = sims[0].train(300)
         got = train_numba(sims[1], 300)
         same = (
