@@ -2,7 +2,8 @@
 
 The notebooks stay thin: they build worlds and run the engine themselves, and call these helpers
 only for what a notebook should not spell out, namely checking a student's answer without
-printing it (``check``, ``confirm``; teachers add exercises with ``exercise``), and storing a
+printing it (``check``, ``confirm``; teachers add exercises with ``exercise``), recording a
+prediction before its result (``predict``, ``reveal``; ``prediction`` adds one), and storing a
 picture of the grid that GitHub can show where the widget cannot run.
 """
 
@@ -11,11 +12,14 @@ from __future__ import annotations
 from .answers import EXERCISES, Exercise, check, confirm, exercise, is_right
 from .pictures import Picture, picture, pictures
 from .plots import learning_curves, moving_average, value_map
+from .predictions import PREDICTIONS, Prediction, predict, prediction, reveal
 from .rollouts import GreedyPath, greedy_path, greedy_rewards, snapshots
 
 __all__ = [
     "EXERCISES",
     "Exercise",
+    "PREDICTIONS",
+    "Prediction",
     "GreedyPath",
     "Picture",
     "check",
@@ -28,6 +32,9 @@ __all__ = [
     "moving_average",
     "picture",
     "pictures",
+    "predict",
+    "prediction",
+    "reveal",
     "snapshots",
     "value_map",
 ]

@@ -20,6 +20,8 @@ import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .. import engine as _engine  # the answers are computed by the engine itself
 
 __all__ = ["EXERCISES", "Exercise", "check", "confirm", "exercise", "is_right"]
@@ -524,4 +526,44 @@ _add(
     "the last column (the grid is 12 columns wide, so 11 moves); then one move down onto the "
     "goal. Add the three parts.",
     "1 up + 11 right + 1 down = 13 moves, each costing -1: the optimal return is -13.",
+)
+
+
+# -- Lessons 11-12 -------------------------------------------------------------------------
+
+
+def _walk_td_target_variance() -> float:
+    """The variance of TD(0)'s target from the walk's middle state, with the true values."""
+    walk = _engine.presets.load("RandomWalk")
+    left_or_right = np.zeros((walk.n_states, 4))
+    left_or_right[:, [_engine.Action.LEFT, _engine.Action.RIGHT]] = 0.5
+    values = (left_or_right * _engine.evaluate_policy(walk, left_or_right, 1.0)).sum(axis=1)
+    x, y = walk.position(walk.start)
+    neighbours = [walk.state_of(x - 1, y), walk.state_of(x + 1, y)]
+    targets = [values[state] for state in neighbours]  # reward 0, γ = 1: the target is V(S')
+    mean = sum(targets) / 2
+    return float(sum((target - mean) ** 2 for target in targets) / 2)
+
+
+_add(
+    "walk-td-target-variance",
+    _walk_td_target_variance,
+    "From the middle state the walk moves left or right with 1/2 each, pays 0, and TD's target "
+    "is then the value of the state it lands on. What are the two possible targets?",
+    "The two targets are V(B) = 2/6 and V(D) = 4/6, each with probability 1/2. Their mean is "
+    "1/2; the variance is the mean squared distance from it: ((2/6 - 1/2)² + (4/6 - 1/2)²) / 2.",
+    "Both targets lie 1/6 from their mean 1/2, so the variance is (1/6)² = 1/36 ≈ 0.028: nine "
+    "times less than the Monte Carlo target's 0.25 (a return of 0 or 1).",
+    tolerance=0.001,
+)
+_add(
+    "n-step-return",
+    lambda: 0.0 + 0.95 * 0.0 + 0.95**2 * 1.0,
+    "An n-step return adds the n rewards, the k-th discounted by γ^(k-1), then γⁿ times the "
+    "estimate where it stops; here the third reward is the goal's, and a goal is worth 0 "
+    "after it.",
+    "G = R₁ + γR₂ + γ²R₃ with R₁ = R₂ = 0 and R₃ = 1, γ = 0.95; the episode has ended, so "
+    "nothing is bootstrapped. Compute 0.95².",
+    "0 + 0.95 × 0 + 0.95² × 1 = 0.9025: the goal's +1, two moves early, discounted twice.",
+    tolerance=0.0005,
 )

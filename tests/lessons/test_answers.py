@@ -28,6 +28,8 @@ PINNED = {
     "shortsighted-value": -0.1,
     "td-error": -2.4,
     "edge-path-length": 13,
+    "walk-td-target-variance": 1 / 36,
+    "n-step-return": 0.9025,
 }
 
 BUILTIN = sorted(name for name, ex in lessons.EXERCISES.items() if ex.builtin)

@@ -1,0 +1,276 @@
+"""Predictions a student commits to before a lesson shows the result.
+
+A lesson asks a multiple-choice question before the cell that answers it::
+
+    choice = ...  # your letter here
+    lessons.predict("walk-td-or-mc", choice)
+
+``predict`` prints the question and its choices until a letter replaces ``...``, then records
+the letter. The cells that follow run the experiment; ``reveal(name)`` then says whether the
+prediction was right and why. A prediction can be changed by running the cell again, until the
+reveal: after it, the first committed letter is the one that counts (the point is to commit
+before seeing), and running ``predict`` again only says so.
+
+Like the exercises' answers, the right letter lives here, not in the notebook, so a notebook's
+stored outputs (which show the untouched ``...``) never give it away. Teachers add their own
+questions with :func:`prediction`.
+"""
+
+from __future__ import annotations
+
+import types
+from dataclasses import dataclass, field
+
+__all__ = ["PREDICTIONS", "Prediction", "predict", "prediction", "reveal"]
+
+ASK = "✏️  Replace ... with the letter of your prediction, then run the cell again."
+LOCKED = "🔒 Commit a prediction above first (run its cell with your letter); then run this one."
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """One multiple-choice question asked before its result is shown.
+
+    Attributes
+    ----------
+    name : str
+        The key the notebook passes to ``predict`` and ``reveal``.
+    question : str
+        What the student predicts.
+    choices : tuple of (str, str)
+        ``(letter, text)`` pairs, in the order shown.
+    right : str
+        The letter of the right choice.
+    why : str
+        Said at the reveal, right or wrong: the reason the result is what it is.
+    builtin : bool
+        True for the package's own questions, which cannot be replaced.
+    """
+
+    name: str
+    question: str
+    choices: tuple[tuple[str, str], ...]
+    right: str = field(repr=False)
+    why: str = field(repr=False)
+    builtin: bool = False
+
+    def text(self, letter: str) -> str:
+        """The text of choice ``letter``."""
+        return dict(self.choices)[letter]
+
+
+_REGISTRY: dict[str, Prediction] = {}
+
+#: Every question by name, read-only: register with :func:`prediction`.
+PREDICTIONS = types.MappingProxyType(_REGISTRY)
+
+# This kernel session's committed letters, and the questions already revealed.
+_CHOSEN: dict[str, str] = {}
+_REVEALED: set[str] = set()
+
+
+def _build(name, question, choices, right, why, builtin) -> Prediction:
+    for label, value in (("name", name), ("question", question), ("why", why)):
+        if not isinstance(value, str) or not value.strip():
+            raise ValueError(f"{label} must be a non-empty string, got {value!r}")
+    if isinstance(choices, dict):
+        choices = tuple(choices.items())
+    try:
+        pairs = tuple((str(letter).strip().lower(), str(text)) for letter, text in choices)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"choices must be (letter, text) pairs or a dict of them, got {choices!r}"
+        ) from None
+    letters = [letter for letter, _ in pairs]
+    if len(pairs) < 2 or len(set(letters)) != len(letters) or not all(letters):
+        raise ValueError(f"choices need at least two distinct, non-empty letters, got {letters}")
+    right = str(right).strip().lower()
+    if right not in letters:
+        raise ValueError(f"right must be one of the choices' letters {letters}, got {right!r}")
+    return Prediction(name.strip(), question, pairs, right, why, builtin)
+
+
+def prediction(name: str, question: str, choices, right: str, why: str) -> Prediction:
+    """Register a multiple-choice prediction, so that ``predict`` and ``reveal`` work for it.
+
+    Registering a name again replaces the earlier question of that name and forgets the
+    letter committed to it, so a teacher's cell can be re-run. The package's own questions
+    cannot be replaced.
+
+    Parameters
+    ----------
+    name : str
+        The key the notebook passes to ``predict`` and ``reveal``.
+    question : str
+        What to predict.
+    choices : dict or sequence of (str, str)
+        The letters and their texts, e.g. ``{"a": "faster", "b": "slower"}``.
+    right : str
+        The right letter.
+    why : str
+        The reason, said at the reveal.
+
+    Returns
+    -------
+    Prediction
+        The registered record (its repr shows no answer).
+
+    Raises
+    ------
+    ValueError
+        If a field is empty or malformed, ``right`` is not among the letters, or ``name`` is
+        one of the package's own questions.
+
+    Examples
+    --------
+    >>> from qwidget import lessons
+    >>> _ = lessons.prediction(
+    ...     "coin", "Will the coin land heads?", {"a": "yes", "b": "no"}, "a", "It is rigged."
+    ... )
+    >>> lessons.predict("coin", "a")
+    📌 Recorded: (a) yes. Run the next cells, then reveal.
+    >>> lessons.reveal("coin")
+    ✅ You predicted (a) yes: right. It is rigged.
+    """
+    record = _build(name, question, choices, right, why, builtin=False)
+    if record.name in _REGISTRY and _REGISTRY[record.name].builtin:
+        raise ValueError(
+            f"{record.name!r} is one of qwidget's own predictions; choose another name"
+        )
+    _REGISTRY[record.name] = record
+    _forget(record.name)
+    return record
+
+
+def _add(name: str, question: str, choices, right: str, why: str) -> None:
+    if name in _REGISTRY:
+        raise ValueError(f"prediction {name!r} is defined twice")
+    _REGISTRY[name] = _build(name, question, choices, right, why, builtin=True)
+
+
+def _forget(name: str | None = None) -> None:
+    """Forget the committed letters (of ``name``, or all): as if the kernel had restarted."""
+    if name is None:
+        _CHOSEN.clear()
+        _REVEALED.clear()
+    else:
+        _CHOSEN.pop(name, None)
+        _REVEALED.discard(name)
+
+
+def _prediction(name: str) -> Prediction:
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise ValueError(
+            f"unknown prediction {name!r}; the predictions are: {', '.join(_REGISTRY)}"
+        )
+    return _REGISTRY[name]
+
+
+def predict(name: str, choice=...) -> None:
+    """Show the question ``name``, or record the student's letter for it.
+
+    Parameters
+    ----------
+    name : str
+        The question's key.
+    choice : str
+        The student's letter; the placeholder ``...`` shows the question and its choices.
+
+    Raises
+    ------
+    ValueError
+        If there is no question ``name``, or ``choice`` is not one of its letters (the error
+        lists them, and nothing is recorded).
+    """
+    record = _prediction(name)
+    if choice is ...:
+        print(record.question)
+        for letter, text in record.choices:
+            print(f"  ({letter}) {text}")
+        print(ASK)
+        return
+    letters = [letter for letter, _ in record.choices]
+    letter = str(choice).strip().lower()
+    if letter not in letters:
+        raise ValueError(f"choose one of {letters} for {name!r}, got {choice!r}")
+    if record.name in _REVEALED:
+        kept = _CHOSEN[record.name]
+        print(f"📌 Already revealed: your prediction stays ({kept}) {record.text(kept)}.")
+        return
+    _CHOSEN[record.name] = letter
+    print(f"📌 Recorded: ({letter}) {record.text(letter)}. Run the next cells, then reveal.")
+
+
+def reveal(name: str) -> None:
+    """Say whether the committed prediction for ``name`` was right, and why.
+
+    It prints one verdict and returns nothing, so a cell shows the verdict alone; with no
+    prediction committed in this session it only says to commit one first.
+
+    Raises
+    ------
+    ValueError
+        If there is no question ``name``.
+    """
+    record = _prediction(name)
+    if record.name not in _CHOSEN:
+        print(LOCKED)
+        return
+    _REVEALED.add(record.name)
+    letter = _CHOSEN[record.name]
+    if letter == record.right:
+        print(f"✅ You predicted ({letter}) {record.text(letter)}: right. {record.why}")
+        return
+    right = record.right
+    print(
+        f"❌ You predicted ({letter}) {record.text(letter)}; it was ({right}) "
+        f"{record.text(right)}. {record.why}"
+    )
+
+
+# -- The package's own questions, by lesson ---------------------------------------------------
+
+_add(
+    "walk-td-or-mc",
+    "On the random walk, both methods learn from the same 100 episodes with the same step size "
+    "α = 0.1. Averaged over 100 runs, whose estimates are closer to the true values after "
+    "those 100 episodes?",
+    {
+        "a": "TD(0)'s",
+        "b": "Monte Carlo's: it uses the true returns, no guesses",
+        "c": "neither: with the same episodes they end up equally close",
+    },
+    "a",
+    "Monte Carlo's targets are unbiased but noisy: a return adds up every random step to the "
+    "end. TD's targets lean on the neighbour's estimate, a guess, but vary far less; on this "
+    "walk the lower variance wins at every step size of Sutton & Barto's Figure 6.2.",
+)
+_add(
+    "dyna-third-episode",
+    "On DynaMaze, Dyna-Q with 50 planning steps per real step and plain Q-learning (0 planning "
+    "steps) start from the same seed. Roughly how long is the third episode of each?",
+    {
+        "a": "both take hundreds of steps: three episodes are too few to learn a maze",
+        "b": "Dyna-Q's is close to the 14-step shortest route; Q-learning's takes hundreds",
+        "c": "both are close to 14 steps: the first episode finds the goal",
+    },
+    "b",
+    "The first episode finds the goal once. Q-learning then knows the value of one arrow next "
+    "to it and needs an episode per step back; Dyna-Q replays its model of every pair it has "
+    "seen 50 times per step, so the goal's value ripples along the whole route during the "
+    "second episode.",
+)
+_add(
+    "blocking-after-change",
+    "BlockingMaze moves its wall after 1,000 steps: the old route is blocked and a new one "
+    "opens on the other side. Which agent finds the new route sooner?",
+    {
+        "a": "Dyna-Q: its model plans the new route at once",
+        "b": "Dyna-Q+: its bonus for pairs not tried for a long time sends it exploring",
+        "c": "they find it at the same time: both plan with the same model",
+    },
+    "b",
+    "Dyna-Q's model still holds the old transitions, and nothing tells it to doubt them until "
+    "its greedy walk runs into the new wall; Dyna-Q+ adds κ√τ to pairs not tried for τ steps, "
+    "so untried moves grow attractive and the agent goes to look.",
+)
