@@ -33,16 +33,19 @@ def learning_curves(
     title: str = "",
     ylabel: str = "reward per episode",
     ylim: tuple[float, float] | None = None,
+    xlabel: str = "episode",
 ):
     """One line per named curve, smoothed by a moving average of ``window`` episodes.
 
+    Value ``i`` of a curve is drawn at ``i + 1``: the first episode (or step) is number 1.
     Returns the matplotlib ``Figure`` (Jupyter shows it; nothing else is printed).
     """
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 3.6))
     for label, values in curves.items():
-        axes.plot(moving_average(values, window), label=label, linewidth=1.6)
-    axes.set_xlabel("episode")
+        smoothed = moving_average(values, window)
+        axes.plot(np.arange(1, len(smoothed) + 1), smoothed, label=label, linewidth=1.6)
+    axes.set_xlabel(xlabel)
     axes.set_ylabel(ylabel if window == 1 else f"{ylabel}\n(mean of {window})")
     if ylim is not None:
         axes.set_ylim(*ylim)
