@@ -529,7 +529,7 @@ _add(
 )
 
 
-# -- Lessons 11-12 -------------------------------------------------------------------------
+# -- Lessons 11-13 -------------------------------------------------------------------------
 
 
 def _walk_td_target_variance() -> float:
@@ -566,4 +566,18 @@ _add(
     "nothing is bootstrapped. Compute 0.95².",
     "0 + 0.95 × 0 + 0.95² × 1 = 0.9025: the goal's +1, two moves early, discounted twice.",
     tolerance=0.0005,
+)
+_add(
+    "q-pi-left",
+    lambda: float(
+        _engine.evaluate_policy(
+            _engine.GridWorld.from_text("SG"), [_engine.Action.RIGHT] * 2, 0.9
+        )[0, _engine.Action.LEFT]
+    ),
+    "Q^π(s, a) is the value of doing a once, then following π. Where does LEFT from the start "
+    "take the agent, what does it cost, and what is the start worth under π afterwards?",
+    "LEFT bumps into the edge: -5, and the agent stays on the start. From there π goes RIGHT "
+    "into the goal: V^π(start) = 100. So Q^π(start, LEFT) = -5 + 0.9 × 100.",
+    "-5 + 0.9 × 100 = 85: lower than Q^π(start, RIGHT) = 100, so improving π keeps RIGHT.",
+    tolerance=0.005,
 )

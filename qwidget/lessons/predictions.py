@@ -274,3 +274,19 @@ _add(
     "its greedy walk runs into the new wall; Dyna-Q+ adds κ√τ to pairs not tried for τ steps, "
     "so untried moves grow attractive and the agent goes to look.",
 )
+_add(
+    "policy-iteration-rounds",
+    "Policy iteration starts from the uniformly random policy on Simple (γ = 0.9): evaluate "
+    "it exactly, make it greedy, and repeat until the policy stops changing. How many "
+    "improvements change the policy?",
+    {
+        "a": "one: the first greedy policy is already optimal",
+        "b": "about eight, one per move of the shortest route",
+        "c": "hundreds, as many as value iteration needs sweeps",
+    },
+    "a",
+    "Q^π of the random policy is poor in value but already ranks the moves right: everywhere "
+    "on the open field, moving toward the goal is worth more than moving away, even under a "
+    "random walk afterwards. One improvement changes every state at once; on maps with "
+    "dangers (Cliff, Dangerous) the random policy's values mislead more and it takes a few.",
+)

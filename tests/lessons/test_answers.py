@@ -30,6 +30,7 @@ PINNED = {
     "edge-path-length": 13,
     "walk-td-target-variance": 1 / 36,
     "n-step-return": 0.9025,
+    "q-pi-left": 85,
 }
 
 BUILTIN = sorted(name for name, ex in lessons.EXERCISES.items() if ex.builtin)
