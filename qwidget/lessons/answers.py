@@ -570,9 +570,9 @@ _add(
 _add(
     "q-pi-left",
     lambda: float(
-        _engine.evaluate_policy(
-            _engine.GridWorld.from_text("SG"), [_engine.Action.RIGHT] * 2, 0.9
-        )[0, _engine.Action.LEFT]
+        _engine.evaluate_policy(_engine.GridWorld.from_text("SG"), [_engine.Action.RIGHT] * 2, 0.9)[
+            0, _engine.Action.LEFT
+        ]
     ),
     "Q^π(s, a) is the value of doing a once, then following π. Where does LEFT from the start "
     "take the agent, what does it cost, and what is the start worth under π afterwards?",
