@@ -21,7 +21,8 @@ carries on.
 ``epsilon_greedy(fn)``         ``fn(q_row, epsilon, rng) -> action``
 ``value_iteration(fn)``        ``fn(world, gamma) -> ndarray (n_states, 4)``
 ``greedy_policy(fn)``          ``fn(q_row) -> set of best actions``
-``design(name, answer)``       ``answer = {"step": ..., "gamma": ..., "slip": ...}``
+``design(name, answer)``       ``answer = {"step": ..., "gamma": ..., "slip": ...}`` (the cliff's
+                               questions and CS188's discount grid's, ``DISCOUNT_QUESTIONS``)
 =============================  ==============================================================
 
 An update may change ``q[s, a]`` in place, return the new Q(s, a), or both (or return the
@@ -33,6 +34,7 @@ from __future__ import annotations
 
 from .grading.choices import grade_epsilon_greedy, grade_greedy_policy
 from .grading.design import QUESTIONS, grade_design
+from .grading.discount import DISCOUNT_QUESTIONS, grade_discount
 from .grading.planning import grade_value_iteration
 from .grading.report import Failure, Grade, finish
 from .grading.training import Plan, Training, plan_with, train_with
@@ -41,6 +43,7 @@ from .variants import Variant
 from .variants import variant as _variant
 
 __all__ = [
+    "DISCOUNT_QUESTIONS",
     "QUESTIONS",
     "Failure",
     "Grade",
@@ -154,11 +157,14 @@ def design(name: str, answer, points: float | None = None, *, variant: Variant |
 
     Parameters
     ----------
-    name : {"cliff-hug", "cliff-long-way"}
-        The question (see ``QUESTIONS``).
+    name : str
+        The question: ``"cliff-hug"`` or ``"cliff-long-way"`` (``QUESTIONS``, on the student's
+        own cliff), or one of CS188's discount-grid questions (``DISCOUNT_QUESTIONS``:
+        ``"discount-close-risky"``, ``"discount-close-safe"``, ``"discount-distant-risky"``,
+        ``"discount-distant-safe"``, ``"discount-no-exit"``), on ``DiscountGrid``.
     answer : dict
         ``{"step": float, "gamma": float, "slip": float}``: the step reward in [-10, 10],
-        γ in [0, 1] and the slip in [0, 0.9], for the student's cliff.
+        γ in [0, 1] and the slip in [0, 0.9].
     points, variant
         As for :func:`q_update`.
 
@@ -171,5 +177,10 @@ def design(name: str, answer, points: float | None = None, *, variant: Variant |
     """
     if variant is not None and not isinstance(variant, Variant):
         raise TypeError(f"variant must come from lessons.variant(...), got {variant!r}")
+    if name in DISCOUNT_QUESTIONS:
+        return finish(grade_discount(name, answer), points)
+    if name not in QUESTIONS:
+        every = ", ".join([*QUESTIONS, *DISCOUNT_QUESTIONS])
+        raise ValueError(f"unknown design question {name!r}; choose one of: {every}")
     grade = grade_design(name, answer, _variant() if variant is None else variant)
     return finish(grade, points)

@@ -290,3 +290,19 @@ _add(
     "random walk afterwards. One improvement changes every state at once; on maps with "
     "dangers (Cliff, Dangerous) the random policy's values mislead more and it takes a few.",
 )
+_add(
+    "bridge-one-change",
+    "BridgeGrid with γ = 0.9 and slip 0.2: the best plan walks one step back to the +1 and "
+    "leaves the +10 across the bridge alone. Which single change makes crossing the best plan?",
+    {
+        "a": "γ = 0.99: the +10 then loses less to discounting",
+        "b": "slip = 0: the walk then goes exactly where it is meant to",
+        "c": "either change is enough",
+        "d": "neither change is enough",
+    },
+    "b",
+    "Each of the five bridge cells has a chasm of -100 on both sides, and with slip 0.2 every "
+    "step falls in with probability 0.2: the walk across survives with 0.8⁵ ≈ 0.33, so its "
+    "expected value is far below the +1's whatever γ is. Without slips the crossing is safe, "
+    "and +10 six steps away beats +1 one step away at γ = 0.9.",
+)
