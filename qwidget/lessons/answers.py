@@ -529,7 +529,7 @@ _add(
 )
 
 
-# -- Lessons 11-13 -------------------------------------------------------------------------
+# -- Lessons 11-15 -------------------------------------------------------------------------
 
 
 def _walk_td_target_variance() -> float:
@@ -579,5 +579,17 @@ _add(
     "LEFT bumps into the edge: -5, and the agent stays on the start. From there π goes RIGHT "
     "into the goal: V^π(start) = 100. So Q^π(start, LEFT) = -5 + 0.9 × 100.",
     "-5 + 0.9 × 100 = 85: lower than Q^π(start, RIGHT) = 100, so improving π keeps RIGHT.",
+    tolerance=0.005,
+)
+_add(
+    "truncated-target",
+    lambda: -1.0 + 0.9 * 20.0,
+    "A time limit is not a goal: the agent could have gone on. Which part of the target does "
+    "a real end of the episode drop, and should a time limit drop it?",
+    "The target is R + γ · max Q(s', a'), and only a terminal s' (a goal or a pit) makes the "
+    "second term 0. The episode was cut off, s' is an ordinary cell, so keep it: "
+    "-1 + 0.9 × 20.",
+    "-1 + 0.9 × 20 = 17. Treating the cut-off as an end would give -1, as if (s') were worth "
+    "nothing.",
     tolerance=0.005,
 )

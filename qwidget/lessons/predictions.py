@@ -306,3 +306,19 @@ _add(
     "expected value is far below the +1's whatever γ is. Without slips the crossing is safe, "
     "and +10 six steps away beats +1 one step away at γ = 0.9.",
 )
+_add(
+    "optimistic-first-episode",
+    "On DynaMaze (every move pays 0, the goal +1, γ = 0.95) two greedy agents (ε = 0: they "
+    "never explore at random) start from Q = 0 and from Q = +1 on every arrow, more than "
+    "any arrow is really worth. Which one reaches the goal sooner in its first episode?",
+    {
+        "a": "the one that starts from 0: it has nothing wrong to unlearn",
+        "b": "the optimistic one",
+        "c": "neither ever reaches it: with ε = 0 nothing makes them explore",
+    },
+    "b",
+    "Every move the optimistic agent makes lowers that arrow below +1 (its target is 0 + "
+    "0.95 × at most 1), so the arrows it has not tried look better, and it tries them: "
+    "exploration by optimism, systematic rather than random. The agent that starts from 0 "
+    "sees every arrow tie at 0 and walks at random until it stumbles on the goal.",
+)

@@ -31,6 +31,7 @@ PINNED = {
     "walk-td-target-variance": 1 / 36,
     "n-step-return": 0.9025,
     "q-pi-left": 85,
+    "truncated-target": 17,
 }
 
 BUILTIN = sorted(name for name, ex in lessons.EXERCISES.items() if ex.builtin)
