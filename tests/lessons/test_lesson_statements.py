@@ -32,10 +32,10 @@ WRONG = [
     ("08", "as if the goal did not exist. Far from the goal"),
     ("08", "follow the best Q at the start of one agent of each kind"),  # one run each
     ("08", "Only the goal's immediate neighbours (≈ 100) and the cells two moves away"),
-    ("09", "more positions than there are atoms on Earth"),
+    ("16", "more positions than there are atoms on Earth"),
     ("09", "(or its actions are unreliable), Sarsa's caution pays"),
-    ("09", "the goal was invisible three moves away"),
-    ("09", "for any $p$ between 0.5 and 1"),
+    ("16", "the goal was invisible three moves away"),
+    ("16", "for any $p$ between 0.5 and 1"),
 ]
 
 # (lesson, a phrase the correction needs)
@@ -53,12 +53,12 @@ RIGHT = [
     ("08", "What fades is the **difference** between moving towards the goal and moving away"),
     ("08", "**maximisation bias**"),
     ("08", "Double Q-learning is built to remove (lesson 9)"),
-    ("09", "$10^{44}$ legal positions"),
+    ("16", "$10^{44}$ legal positions"),
     ("09", "it pays only because of that exploration"),
     ("09", "slip is part of the world, so it is already in $Q^*$"),
-    ("09", "$0.5 < p \\le 1$"),
+    ("16", "$0.5 < p \\le 1$"),
     ("09", "single run, smoothed by averaging the rewards of 10 successive episodes"),
-    ("09", "the maximisation bias of the previous section"),
+    ("16", "the maximisation bias of lesson 9"),
 ]
 
 

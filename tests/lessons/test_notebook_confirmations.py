@@ -50,7 +50,7 @@ def lesson_session(monkeypatch):
 
 
 def test_lessons_with_confirmations_are_found():
-    assert len(WITH_CONFIRMATIONS) == 13
+    assert len(WITH_CONFIRMATIONS) == 14
 
 
 @pytest.mark.parametrize("path", WITH_CONFIRMATIONS, ids=lambda p: p.name[:2])

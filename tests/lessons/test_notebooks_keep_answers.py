@@ -82,7 +82,7 @@ def number_pattern(value: float) -> re.Pattern:
 
 
 def test_the_notebooks_are_found():
-    assert len(NOTEBOOKS) == 16
+    assert len(NOTEBOOKS) == 17
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=key)
