@@ -28,6 +28,7 @@ from . import layout, panels, parameters, views
 from .canvas import CurvePainter, GridPainter, GridView
 from .controls import SPEED_MAX, TOOL_NAMES, TRAIT_CONTROLS, bind, build_controls
 from .dp import DynamicProgramming, Planner
+from .driving import Driving
 from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
 from .parameters import CUSTOM, Learning
@@ -41,7 +42,7 @@ __all__ = ["QLearningWidget"]
 METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
 
-class QLearningWidget(widgets.VBox, DynamicProgramming):
+class QLearningWidget(widgets.VBox, DynamicProgramming, Driving):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -202,7 +203,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self._ui = build_controls(parameters.preset_options(self._custom_world), self.preset)
         self.errors = ErrorArea()
         self.panels, self.children = layout.arrange(
-            self.painter, self.curve, self._ui.box, self.errors
+            self.painter, self.curve, self._ui.box, self.errors, self._build_driving()
         )
         self.add_class("qw-root")
         self._wire()
@@ -233,6 +234,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
             on_ready=lambda: self.render(full=True),  # a reload or a new view starts blank
         )
         self.curve.canvas.on_client_ready(guard(self._on_curve_ready))
+        self._wire_driving()
 
     def _guard(self, callback: Callable) -> Callable:
         """A control or canvas callback: serialised, an interaction, errors shown."""
@@ -327,6 +329,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     def _on_runner_state(self, state: str) -> None:
         self._ui.show_training(state == TRAINING)
         self.running = state == RUNNING
+        self._show_driving()  # Back, the timeline and Run follow the state
 
     def _trained(self, episodes: int, seconds: float, stopped: bool = False) -> None:
         episode = self._simulation.episode
@@ -531,6 +534,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         if key != self._curve_key:
             self._curve_key = key
             self.curve.paint(sim.episode_rewards)
+        self._show_driving()
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""

@@ -83,10 +83,15 @@ class Panels:
 
 
 def arrange(
-    painter: GridPainter, curve: CurvePainter, controls: widgets.Box, errors: widgets.Widget
+    painter: GridPainter,
+    curve: CurvePainter,
+    controls: widgets.Box,
+    errors: widgets.Widget,
+    under_grid: widgets.Widget | None = None,
 ) -> tuple[Panels, list[widgets.Widget]]:
     """The panels, and the widget's children: title and status, controls, the grid's column
-    beside the right column, and the error area below."""
+    beside the right column, and the error area below; ``under_grid`` (the driving controls)
+    goes right under the grid."""
     html = functools.partial(widgets.HTML, layout=widgets.Layout(width="100%"))
 
     def tagged(*classes: str) -> widgets.HTML:
@@ -97,7 +102,8 @@ def arrange(
 
     hover, formula, legend = tagged("qw-hover"), tagged("qw-formula-line"), tagged("qw-legend-box")
     note = tagged("qw-note-line")
-    left = widgets.VBox([painter.canvas, note, hover, formula, legend])
+    driving = [] if under_grid is None else [under_grid]
+    left = widgets.VBox([painter.canvas, *driving, note, hover, formula, legend])
     shown = Panels(
         status=tagged("qw-status"),
         note=note,

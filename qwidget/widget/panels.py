@@ -191,6 +191,8 @@ def choice_html(record: StepRecord | Sweep | None, world: GridWorld | None = Non
         )
         return _card(title, body)
     choice: Choice = record.choice
+    if choice.manual:
+        return _card(title, _manual_choice_html(record, world))
     name = _action(choice.action)
     compare = "&lt;" if choice.explored else "≥"
     verdict = "explore" if choice.explored else "exploit"
@@ -218,6 +220,55 @@ def choice_html(record: StepRecord | Sweep | None, world: GridWorld | None = Non
             "</span>"
         )
     return _card(title, "".join(f"<div>{line}</div>" for line in lines))
+
+
+#: What each rule learns from a person's move (the choice panel says it under the move).
+MANUAL_LEARNING = {
+    "q-learning": "Q-learning's target still uses max<sub>a'</sub> Q(s',a'), whatever you do "
+    "next: it learns the greedy policy's values from your moves (off-policy).",
+    "double-q": "Double Q-learning's target uses the other table's value of the best action in "
+    "s', whatever you do next (off-policy).",
+    "expected-sarsa": "Expected Sarsa's target averages Q(s',·) over the agent's own ε-greedy "
+    "policy, whatever you do next.",
+    "dyna-q": "Dyna-Q learns from your move as Q-learning does (max<sub>a'</sub> Q(s',a')), "
+    "then plans with its model.",
+    "sarsa": "Sarsa's target uses Q(s',a') of the action taken next, so it learns the values "
+    "of what you do (on-policy).",
+}
+MANUAL_LEARNING["dyna-q+"] = MANUAL_LEARNING["dyna-q"]
+
+
+def _manual_learning(record: StepRecord) -> str:
+    made = record.update or record.previous_update
+    method = made.method if made is not None else "sarsa"  # nothing made yet: a' awaited
+    default = "The agent learns from your move by its own rule."
+    return MANUAL_LEARNING.get(method, default)
+
+
+def _manual_choice_html(record: StepRecord, world: GridWorld | None) -> str:
+    """The action-determination panel's body for a person's move (``Simulation.move``)."""
+    choice = record.choice
+    name = _action(choice.action)
+    best = number(max(choice.q_values))
+    if choice.action in choice.greedy:
+        verdict = f"{name} is a best action here (the best Q is {best})."
+    else:
+        greedy = ", ".join(_action(a) for a in choice.greedy)
+        verdict = f"{name} is not the best action (the best Q is {best}: {greedy})."
+    lines = [
+        f"In s = {_cell(record.position)} <b>you chose {name}</b>: the student's move, no roll "
+        f'against ε (ε = <span class="qw-num">{choice.epsilon:.3f}</span> does not apply).',
+        _q_row(choice.q_values, choice.greedy, choice.action),
+        verdict,
+        f'<span class="qw-muted">{_manual_learning(record)}</span>',
+    ]
+    slipped = slip_text(record, world)
+    if slipped:
+        lines.append(
+            f'<span class="qw-slip">🧊 Ice: {escape(slipped)}, to {_cell(record.next_position)}'
+            "</span>"
+        )
+    return "".join(f"<div>{line}</div>" for line in lines)
 
 
 def _bootstrap_label(update: Update) -> str:
@@ -279,6 +330,8 @@ def update_html(record: StepRecord | Sweep | None, world: GridWorld | None = Non
         )
         return _card(title, body)
     update = record.update
+    if update is None:
+        return _waiting_update_html(record, world)
     future = _bootstrap_label(update)
     terminal = " <span class='qw-muted'>(s' terminal: not used)</span>" if update.terminated else ""
     table_note = f" <span class='qw-muted'>(table {update.table})</span>" if update.table else ""
@@ -294,16 +347,61 @@ def update_html(record: StepRecord | Sweep | None, world: GridWorld | None = Non
         ("New Q(s,a)", f"<b>{_signed(update.new_q)}</b>"),
     ]
     table = "".join(f"<tr><td>{k}</td><td class='qw-num'>{v}</td></tr>" for k, v in rows)
+    formula = _update_formula(update)
+    body = f'<table class="qw-table">{table}</table><div class="qw-formula">{formula}</div>'
+    if record.previous_update is not None:
+        body += _earlier_update_html(record.previous_update, world)
+    return _card(title, body)
+
+
+def _update_formula(update: Update) -> str:
+    """``Q(s,a) ← old + α × [R + γ × future − old] = new`` in one line."""
     if update.terminated:
         bracket = f"{_reward(update.reward)} + {update.gamma:g} × 0 (terminal)"
     else:
         bracket = f"{_reward(update.reward)} + {update.gamma:g} × {_operand(update.next_value)}"
-    formula = (
+    return (
         f"Q(s,a) ← {number(update.old_q)} + {update.alpha:g} × [{bracket} − "
         f"{_operand(update.old_q)}] = <b>{number(update.new_q)}</b>"
     )
-    body = f'<table class="qw-table">{table}</table><div class="qw-formula">{formula}</div>'
-    return _card(title, body)
+
+
+def _earlier_update_html(update: Update, world: GridWorld | None) -> str:
+    """The update of the previous move, made in this step once its a' was known."""
+    where = f"state {update.state}"
+    if world is not None and update.state < world.n_states:
+        where = _cell(world.position(update.state))
+    after = ARROWS[Action(update.next_action)] if update.next_action is not None else "?"
+    return (
+        f'<div class="qw-muted" style="margin-top:4px">Made now too, as a\' = {after} is known: '
+        f"the waiting update of your previous move, {where} {_action(update.action)}:</div>"
+        f'<div class="qw-formula qw-earlier-update">{_update_formula(update)}</div>'
+    )
+
+
+def _waiting_update_html(record: StepRecord, world: GridWorld | None) -> str:
+    """The Q-update panel after a move whose update waits: for Sarsa, a person's next
+    action; for n-step Sarsa, n moves."""
+    rows = [
+        ("State (s)", _cell(record.position)),
+        ("Action (a)", _action(record.action)),
+        ("Next state (s')", _cell(record.next_position)),
+        ("Reward (R)", _reward(record.reward)),
+        ("TD target", "waits"),
+        ("New Q(s,a)", "waits"),
+    ]
+    table = "".join(f"<tr><td>{k}</td><td class='qw-num'>{v}</td></tr>" for k, v in rows)
+    if record.choice.manual:
+        why = (
+            "⏳ This update waits for your next move: Sarsa's target R + γ·Q(s',a') needs "
+            f"a', the action you take next in s' = {_cell(record.next_position)}."
+        )
+    else:
+        why = "⏳ This move's update waits: the rule learns from later moves too."
+    body = f'<table class="qw-table">{table}</table><div class="qw-waiting">{why}</div>'
+    if record.previous_update is not None:
+        body += _earlier_update_html(record.previous_update, world)
+    return _card("🧮 Q-update calculation", body)
 
 
 def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
@@ -316,6 +414,8 @@ def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
             f"{_sweep_where(record, world)}  Q={number(record.new_q)}"
         )
     how = "explore" if record.choice.explored else "exploit"
+    how = "you" if record.choice.manual else how  # a person's move
+    learned = "Q waits" if record.update is None else f"Q={number(record.update.new_q)}"
     end = ""
     if record.terminated:
         end = " 🏆" if record.reward > 0 else " 💀"
@@ -324,7 +424,7 @@ def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
     line = (
         f"{record.episode}:{record.step:<3d} {_cell(record.position)} "
         f"{ARROWS[Action(record.action)]} {_cell(record.next_position)}  "
-        f"R {_reward(record.reward):>4}  {how}  Q={number(record.update.new_q)}{end}"
+        f"R {_reward(record.reward):>4}  {how}  {learned}{end}"
     )
     return line
 
