@@ -210,8 +210,8 @@ class Driving(HasTraits):
         if change["new"]:
             self.pause()
             self.panels.say(
-                "Manual: you choose every move (the arrow buttons, or move('RIGHT')); ε does "
-                "not apply, and the agent learns from your moves by its own rule."
+                "Manual: you choose every move with the arrows (or move('RIGHT')); "
+                "ε does not apply, the agent learns from your moves."
             )
         else:
             self.panels.say("Manual is off: Run and Step let the agent choose again.")
@@ -258,6 +258,7 @@ class Driving(HasTraits):
         drive.back.disabled = busy or sim.undoable == 0
         if drive.manual.value != manual:
             drive.manual.value = manual
+        drive.manual.button_style = "warning" if manual else ""  # on: unmistakably
         drive.pad.layout.display = "flex" if manual else "none"
         for button in drive.arrows.values():
             button.disabled = state == TRAINING
