@@ -4,6 +4,9 @@ Measured, each as a rate and as a ratio to a baseline timed in the same rounds:
 
 - ``Simulation.train``: the widget's "Train N episodes" (1000 episodes of CliffWalking).
 - ``Simulation.step()``: one step at a time with its full ``StepRecord``.
+- ``Simulation.step()`` keeping the undo history of ``back`` (the default 1,000 steps)
+  against ``undo_size=0``, which keeps none (at most 15 % slower), and ``train`` with and
+  without it (``train`` keeps no history, so the two are the same).
 - ``train_batch`` with 1000 runs, Q-learning and Sarsa, in agent-steps per second.
 - Sutton & Barto's cliff experiment: 500 episodes × 100 runs, Sarsa and Q-learning.
 - A step of Sarsa(λ) and of Dyna-Q (10 planning updates) on the Dyna maze, against a step of
@@ -18,6 +21,7 @@ from __future__ import annotations
 import time
 
 import qwidget as qw
+from qwidget.engine.simulation import UNDO_SIZE
 
 from . import baselines, prototype_numba
 from .harness import REPEATS, Row, cpu_seconds, header, median, paired_ratio, rate, rounds, table
@@ -42,12 +46,14 @@ TARGETS = {
 }
 
 
-def cliff_simulation(method: str = "q-learning", seed: int = 0) -> qw.Simulation:
+def cliff_simulation(
+    method: str = "q-learning", seed: int = 0, undo_size: int = UNDO_SIZE
+) -> qw.Simulation:
     world = qw.presets.load("CliffWalking")
     learner = qw.QLearner(
         world.n_states, alpha=ALPHA, gamma=GAMMA, epsilon=EPSILON, method=method, seed=seed
     )
-    return qw.Simulation(world, learner, max_steps=baselines.MAX_STEPS)
+    return qw.Simulation(world, learner, max_steps=baselines.MAX_STEPS, undo_size=undo_size)
 
 
 def train_steps(sim: qw.Simulation) -> int:
@@ -144,6 +150,47 @@ def single_agent_rows() -> list[Row]:
     if not prototype_numba.available():
         rows.append(Row("prototype: numba train", "numba not installed"))
     return rows
+
+
+def history_rows() -> list[Row]:
+    """What ``Simulation.back``'s undo history costs ``step()``, and that ``train`` keeps none."""
+    rates = rounds(
+        {
+            "kept": (cliff_simulation, single_steps),
+            "none": (lambda: cliff_simulation(undo_size=0), single_steps),
+            "train": (cliff_simulation, train_steps),
+            "train-none": (lambda: cliff_simulation(undo_size=0), train_steps),
+        }
+    )
+    ratio = paired_ratio(rates["kept"], rates["none"])
+    without = f"undo_size=0 {rate(median(rates['none']), 'steps')}"
+    trained = cliff_simulation()
+    trained.train(10)
+    train_ratio = paired_ratio(rates["train"], rates["train-none"])
+    return [
+        Row(
+            f"Simulation.step(), undo history of {UNDO_SIZE:,} steps",
+            rate(median(rates["kept"]), "steps"),
+            without,
+            f"{ratio:.2f}×",
+            "≥ 0.87× (≤ 15 % slower)",
+            ratio >= 1 / 1.15,
+        ),
+        Row(
+            f"Simulation.train({TRAIN_EPISODES}), undo_size {UNDO_SIZE:,}",
+            rate(median(rates["train"]), "steps"),
+            f"undo_size=0 {rate(median(rates['train-none']), 'steps')}",
+            f"{train_ratio:.2f}×",
+        ),
+        Row(
+            "  steps back() can undo after train",
+            f"{trained.undoable}",
+            "",
+            "",
+            "0 (no history)",
+            trained.undoable == 0,
+        ),
+    ]
 
 
 def numba_train_steps(sim: qw.Simulation) -> int:
@@ -283,6 +330,7 @@ def run() -> None:
     if not baselines.gymnasium_available():
         print("gymnasium is not installed: its baseline is skipped (pip install gymnasium)")
     rows = single_agent_rows()
+    rows += history_rows()
     rows += batch_rows()
     rows += experiment_rows()
     print(table(rows))
