@@ -61,7 +61,7 @@ def build_driving() -> DrivingControls:
         readout=False,
         continuous_update=True,
         description="Steps",
-        description_allow_html=False,
+        tooltip="Scrub through this episode's steps: the grid and the panels show that step",
         style={"description_width": "40px"},
         layout=widgets.Layout(width="200px"),
     )

@@ -219,6 +219,13 @@ def test_manual_turns_run_off_and_shows_the_arrows(widget):
     assert widget._drive.pad.layout.display == "none"
 
 
+@pytest.mark.parametrize("value", ["yes", None, 2])
+def test_manual_is_true_or_false(widget, value):
+    with pytest.raises(ValueError, match="manual must be True or False"):
+        widget.manual = value
+    assert widget.manual is False and not widget._ui.run.disabled
+
+
 def test_arrow_buttons_and_move_drive_the_agent(widget):
     widget.manual = True
     start = widget.simulation.position  # Simple: the start is (0, 0), open to the right
