@@ -66,6 +66,7 @@ def shown(w: qw.QLearningWidget, painted=None) -> dict:
         q=sim.learner.q.tobytes(),
         epsilon=sim.learner.epsilon,
         rewards=sim.episode_rewards.tobytes(),
+        records=repr(list(sim.log)),  # all the log keeps, beyond the lines the panel shows
     )
     if painted is not None:
         seen["curve"] = painted.painted[id(w)].tobytes()
@@ -87,18 +88,19 @@ def test_back_shows_the_earlier_step_exactly_and_stepping_again_repeats_it(
     w = make(method, slip)
     painted_curve(w)
     seen = [shown(w, painted_curve)]
-    for _ in range(30):
+    steps = 64  # more than the engine's log keeps (50): going back brings old lines back
+    for _ in range(steps):
         w.step()
         seen.append(shown(w, painted_curve))
-    assert w.simulation.episode >= 2  # the steps crossed episode ends
+    assert w.simulation.episode >= 4  # the steps crossed episode ends
     if slip:
         assert any("slipped" in s["log"] for s in seen)
-    for k in (1, 5, 13, 30):
+    for k in (1, 5, 13, steps):
         w.back(k)
-        assert differences(shown(w, painted_curve), seen[30 - k]) == [], f"back({k})"
+        assert differences(shown(w, painted_curve), seen[steps - k]) == [], f"back({k})"
         for _ in range(k):
             w.step()
-        assert differences(shown(w, painted_curve), seen[30]) == [], f"back({k}) + {k} steps"
+        assert differences(shown(w, painted_curve), seen[steps]) == [], f"back({k}), {k} steps"
     w.close()
 
 
