@@ -28,6 +28,8 @@ from .traits import Flag, InvalidValue, refusing
 
 __all__ = ["Driving", "DrivingControls", "build_driving"]
 
+#: The line beside the timeline while the agent runs (the same every frame: nothing is sent).
+RUNNING_NOTE = '<span class="qw-muted">running · pause to go back</span>'
 #: The arrow buttons in the order they are shown.
 ARROW_ORDER = (Action.LEFT, Action.UP, Action.DOWN, Action.RIGHT)
 
@@ -265,6 +267,7 @@ class Driving(HasTraits):
         self._ui.run.disabled = manual or state == TRAINING
         if state == RUNNING:
             drive.timeline.disabled = True
+            drive.where.value = RUNNING_NOTE
             return  # the slider follows when the run pauses: no messages every frame
         span = self._timeline.span(sim)
         self._set_timeline(span.now - span.first, span.last - span.first)

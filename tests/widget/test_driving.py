@@ -174,6 +174,7 @@ def test_back_is_off_while_running_and_while_training():
         w.run()
         await asyncio.sleep(0.05)
         assert w._drive.back.disabled and w._drive.timeline.disabled
+        assert "pause to go back" in w._drive.where.value
         w.pause()
         assert not w._drive.back.disabled and not w._drive.timeline.disabled
         w._ui.episodes.value = 100_000
