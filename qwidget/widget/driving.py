@@ -158,8 +158,8 @@ class Driving(HasTraits):
         self._timeline.back(self._simulation, steps)
         sim = self._simulation
         self.panels.say(
-            f"Back {steps} step{'s' if steps != 1 else ''}: episode {sim.episode}, step "
-            f"{sim.step_in_episode}. Step or Run goes on from here with the same random numbers."
+            f"Back {steps} step{'s' if steps != 1 else ''}, to episode {sim.episode} step "
+            f"{sim.step_in_episode}: Step goes on with the same random numbers."
         )
         self.render()
 
@@ -212,8 +212,7 @@ class Driving(HasTraits):
         if change["new"]:
             self.pause()
             self.panels.say(
-                "Manual: you choose every move with the arrows (or move('RIGHT')); "
-                "ε does not apply, the agent learns from your moves."
+                "Manual: you choose each move (the arrows, or move('RIGHT')); ε does not apply."
             )
         else:
             self.panels.say("Manual is off: Run and Step let the agent choose again.")
