@@ -6,6 +6,8 @@ import asyncio
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import qwidget as qw
 from qwidget.widget.running import TRAINING
@@ -386,3 +388,50 @@ def test_right_after_an_episode_ends_the_timeline_covers_that_episode():
 def test_a_fresh_widget_has_nothing_to_scrub(widget):
     assert widget._drive.timeline.disabled and widget._drive.timeline.max == 0
     assert "episode 0 · step 0" in widget._drive.where.value
+
+
+# -- any mix of them ----------------------------------------------------------------------
+
+OPERATIONS = st.lists(
+    st.one_of(
+        st.just(("step",)),
+        st.tuples(st.just("move"), st.sampled_from(["UP", "DOWN", "LEFT", "RIGHT"])),
+        st.tuples(st.just("back"), st.integers(1, 6)),
+        st.tuples(st.just("scrub"), st.integers(0, 14)),
+    ),
+    min_size=1,
+    max_size=25,
+)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    method=st.sampled_from(["q-learning", "sarsa", "expected-sarsa", "double-q"]),
+    slip=st.sampled_from([0.0, 0.3]),
+    operations=OPERATIONS,
+)
+def test_any_mix_of_steps_moves_backs_and_scrubs_shows_each_step_as_it_was(
+    method, slip, operations
+):
+    """Along the line of steps the widget is on, every position shows what it showed when
+    that step was first taken: back and the slider keep the later steps, a step or a move
+    from a past step replaces them."""
+    w = make(method, slip)
+    line = [shown(w)]  # line[p]: what the widget showed at total_steps p
+    for operation in operations:
+        sim, slider = w.simulation, w._drive.timeline
+        if operation[0] in ("step", "move"):
+            w.step() if operation[0] == "step" else w.move(operation[1])
+            del line[sim.total_steps :]
+            line.append(shown(w))
+            assert slider.value == slider.max  # the future is gone
+        elif operation[0] == "back":
+            if operation[1] > sim.undoable:
+                with pytest.raises(ValueError, match="cannot go back"):
+                    w.back(operation[1])
+            else:
+                w.back(operation[1])
+        elif not slider.disabled:
+            slider.value = min(operation[1], slider.max)
+        assert differences(shown(w), line[w.simulation.total_steps]) == []
+    w.close()
