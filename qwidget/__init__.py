@@ -37,7 +37,7 @@ from .engine import (
     value_iteration,
 )
 
-__version__ = "0.1.0"
+__version__ = "1.0.0"
 
 __all__ = [
     "ALL_METHODS",
