@@ -9,8 +9,12 @@ this module, so the rest of the package works without it.
 >>> env.reset(seed=0)
 (36, {'prob': 1.0})
 
-Importing it also registers the environment with Gymnasium, so
-``gymnasium.make("qwidget/GridWorld-v0", world=world)`` works too.
+Importing it also registers the environments with Gymnasium: ``qwidget/GridWorld-v0`` takes
+``world=`` or ``preset=`` (``gymnasium.make("qwidget/GridWorld-v0", preset="Maze")``), and every
+preset has an id of its own with the preset's time limit, ``qwidget/<preset>-v0``
+(``qwidget/Cliff-v0``, ``qwidget/FrozenLake8x8-v0``, ...; all in ``PRESET_IDS``). Gymnasium
+imports the module named before a colon, so in a fresh interpreter
+``gymnasium.make("qwidget.gym:qwidget/Cliff-v0")`` needs no import of its own.
 """
 
 from __future__ import annotations
@@ -27,13 +31,22 @@ except ImportError as error:  # pragma: no cover - exercised by a test that hide
         "qwidget.gym needs the optional dependency gymnasium: pip install qwidget[gym]"
     ) from error
 
+from .engine import presets
 from .engine.world import Action, Cell, GridWorld
 from .widget.scene import CELL_RGB
 
-__all__ = ["GridWorldEnv", "CELL_PIXELS", "ENV_ID"]
+__all__ = ["GridWorldEnv", "CELL_PIXELS", "DEFAULT_PRESET", "ENV_ID", "PRESET_IDS"]
 
-#: The id under which ``gymnasium.make(ENV_ID, world=...)`` builds a ``GridWorldEnv``.
+#: The id under which ``gymnasium.make(ENV_ID, world=...)`` (or ``preset=...``) builds a
+#: ``GridWorldEnv``.
 ENV_ID = "qwidget/GridWorld-v0"
+
+#: The world of ``GridWorldEnv()`` and ``gymnasium.make(ENV_ID)`` when none is given.
+DEFAULT_PRESET = "Simple"
+
+#: Each preset's own id: ``gymnasium.make(PRESET_IDS["Cliff"])`` is ``qwidget/Cliff-v0``, an
+#: episode truncated after the preset's ``max_steps`` by Gymnasium's ``TimeLimit``.
+PRESET_IDS = {name: f"qwidget/{name}-v0" for name in presets.names()}
 
 #: Side of one cell in ``render_mode="rgb_array"`` images.
 CELL_PIXELS = 32
@@ -90,20 +103,33 @@ class GridWorldEnv(gym.Env):
     ``reset`` and ``step`` return the info ``{"prob": p}``, the probability of the outcome.
 
     ## Arguments
-    - ``world``: the ``GridWorld`` to play in.
+    - ``world``: the ``GridWorld`` to play in; or
+    - ``preset``: the name of a qwidget preset (``"Cliff"``, ...). With neither, the
+      ``"Simple"`` preset. The schedule of a changing world (``BlockingMaze``) is not followed:
+      the environment plays its first world.
     - ``render_mode``: ``None``, ``"ansi"`` (the text map with the agent as ``A``) or
       ``"rgb_array"`` (an ``(rows * 32, cols * 32, 3)`` ``uint8`` picture in the widget's colours).
-    - ``max_steps``: truncate episodes after this many steps; ``None`` never truncates.
+    - ``max_steps``: truncate episodes after this many steps; ``None`` never truncates. (The
+      per-preset ids ``qwidget/<preset>-v0`` truncate at the preset's own ``max_steps``
+      through Gymnasium's ``TimeLimit`` instead.)
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
-        world: GridWorld,
+        world: GridWorld | None = None,
         render_mode: str | None = None,
         max_steps: int | None = None,
+        *,
+        preset: str | None = None,
     ) -> None:
+        if world is not None and preset is not None:
+            raise ValueError(
+                f"give world= or preset=, not both (got world={world!r}, preset={preset!r})"
+            )
+        if world is None:
+            world = presets.load(DEFAULT_PRESET if preset is None else preset)
         if not isinstance(world, GridWorld):
             raise ValueError(f"world must be a qwidget.GridWorld, got {world!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -198,5 +224,20 @@ class GridWorldEnv(gym.Env):
         """Nothing to release: rendering opens no window."""
 
 
-if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point=GridWorldEnv)
+def _register() -> None:
+    """Register ``ENV_ID`` and one id per preset, each once (re-importing changes nothing)."""
+    # A string entry point keeps the specs picklable, for Gymnasium's AsyncVectorEnv.
+    entry_point = f"{__name__}:GridWorldEnv"
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point=entry_point)
+    for name, env_id in PRESET_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(
+                id=env_id,
+                entry_point=entry_point,
+                kwargs={"preset": name},
+                max_episode_steps=presets.load(name).max_steps,
+            )
+
+
+_register()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import subprocess
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -15,7 +16,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import qwidget as qw  # noqa: E402
 from qwidget import Action, Cell  # noqa: E402
-from qwidget.gym import CELL_PIXELS, ENV_ID, GridWorldEnv  # noqa: E402
+from qwidget.gym import CELL_PIXELS, DEFAULT_PRESET, ENV_ID, PRESET_IDS, GridWorldEnv  # noqa: E402
 
 UP, DOWN, LEFT, RIGHT = Action.UP, Action.DOWN, Action.LEFT, Action.RIGHT
 # qwidget's action -> Gymnasium's, for each of its toy-text environments.
@@ -325,3 +326,97 @@ def test_qwidget_itself_does_not_import_gymnasium():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root
     )
     assert result.stdout.split() == ["False", "False"]
+
+
+# -- the ids, the way Gymnasium's users call them ----------------------------------------------
+
+
+def test_a_fresh_interpreter_makes_a_preset_from_the_module_name_alone():
+    # Gymnasium imports the module before the colon; nothing else imports qwidget.
+    code = (
+        "import sys, gymnasium\n"
+        "env = gymnasium.make('qwidget.gym:qwidget/Cliff-v0')\n"
+        "print(env.spec.id, env.spec.max_episode_steps, env.unwrapped.world.to_text() == "
+        "__import__('qwidget').presets.load('Cliff').to_text(), 'qwidget.gym' in sys.modules)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.split() == ["qwidget/Cliff-v0", "100", "True", "True"]
+
+
+@pytest.mark.parametrize("preset", qw.presets.names())
+def test_every_preset_has_its_own_id_with_its_own_time_limit(preset):
+    env_id = PRESET_IDS[preset]
+    assert env_id == f"qwidget/{preset}-v0"
+    env = gymnasium.make(env_id)
+    assert env.spec.max_episode_steps == qw.presets.load(preset).max_steps
+    assert env.unwrapped.world.to_text() == qw.presets.load(preset).to_text()
+    assert env.unwrapped.max_steps is None  # Gymnasium's TimeLimit truncates, not the env
+
+
+def test_the_time_limit_truncates_at_the_presets_max_steps():
+    env = gymnasium.make("qwidget/CliffWalking-v0")  # 1000 steps, pits send back to the start
+    env.reset(seed=0)
+    steps, truncated = 0, False
+    while not truncated:
+        _, _, terminated, truncated, _ = env.step(int(UP))  # bump the top edge for ever
+        steps += 1
+        assert not terminated
+    assert steps == 1000
+
+
+def test_gridworld_id_takes_a_preset_a_world_or_nothing():
+    by_name = gymnasium.make(ENV_ID, preset="FrozenLake8x8").unwrapped.world
+    assert by_name.to_text() == qw.presets.load("FrozenLake8x8").to_text()
+    assert by_name.slip == pytest.approx(2 / 3)
+    world = qw.GridWorld.from_text("S.\n.G")
+    assert gymnasium.make(ENV_ID, world=world).unwrapped.world is world
+    default = gymnasium.make(ENV_ID).unwrapped.world
+    assert default.to_text() == qw.presets.load(DEFAULT_PRESET).to_text()
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"preset": "Nowhere"}, "Nowhere"),
+        ({"preset": "Simple", "world": qw.presets.load("Maze")}, "world= or preset=, not both"),
+    ],
+)
+def test_bad_preset_arguments(options, message):
+    with pytest.raises(ValueError, match=message):
+        gymnasium.make(ENV_ID, **options)
+
+
+def test_record_episode_statistics_counts_our_episodes():
+    env = gymnasium.wrappers.RecordEpisodeStatistics(gymnasium.make("qwidget/Cliff-v0"))
+    env.action_space.seed(3)
+    env.reset(seed=3)
+    total, length, done = 0.0, 0, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        total, length, done = total + reward, length + 1, terminated or truncated
+    assert info["episode"]["r"] == pytest.approx(total)
+    assert info["episode"]["l"] == length
+
+
+def test_sync_vector_env_runs_several_seeded_copies():
+    def make():
+        return gymnasium.make("qwidget/FrozenLake4x4-v0")
+
+    def rollout():
+        envs = gymnasium.vector.SyncVectorEnv([make, make, make])
+        observations, _ = envs.reset(seed=7)
+        seen = [observations]
+        for _ in range(30):
+            observations, rewards, terminated, truncated, _ = envs.step(np.array([1, 3, 1]))
+            seen.append(observations)
+        envs.close()
+        return np.array(seen)
+
+    first = rollout()
+    assert first.shape == (31, 3)
+    assert (first[0] == qw.presets.load("FrozenLake4x4").start).all()
+    np.testing.assert_array_equal(first, rollout())  # seeded: the same slips again
+    # Copies 0 and 2 take the same actions, yet each slips its own way (seeds 7 and 9).
+    assert (first[:, 0] != first[:, 2]).any()
