@@ -188,7 +188,7 @@ _WALL, _PIT, _GOAL = int(Cell.WALL), int(Cell.PIT), int(Cell.GOAL)
 #: What ``GridWorld.replace`` can change besides the cells: the rules, the name, and the two
 #: suggestions (``max_steps``, ``gamma``). The name and the suggestions are labels: worlds that
 #: differ only in them are equal.
-_RULES = ("rewards", "slip", "pit", "name", "cell_rewards", "max_steps", "gamma")
+_RULES = ("rewards", "slip", "pit", "name", "cell_rewards", "max_steps", "gamma", "gym_actions")
 
 #: The episode length used when neither the caller nor the world says (the seed's 100 steps).
 DEFAULT_MAX_STEPS = 100
@@ -317,6 +317,12 @@ class GridWorld:
         A suggested discount in ``[0, 1]`` for this map (a textbook's γ, say): ``Simulation``
         gives it to the learner it makes when given none, and ``train_batch`` uses it when
         given no ``gamma``. A label like ``max_steps``.
+    gym_actions : sequence of Action, optional
+        The action order of the Gymnasium environment this world came from
+        (``GridWorld.from_gymnasium`` sets it): ``gym_actions[i]`` is the ``Action`` that
+        Gymnasium numbers ``i``, so a Q table in Gymnasium's order can be read
+        (``qwidget.engine.gymnasium_maps.to_qwidget_order``). ``None`` for other worlds. A label:
+        it changes no table, nor equality.
 
     Raises
     ------
@@ -337,6 +343,7 @@ class GridWorld:
         cell_rewards: Mapping[tuple[int, int], float] | None = None,
         max_steps: int | None = None,
         gamma: float | None = None,
+        gym_actions: Sequence[Action | int] | None = None,
     ) -> None:
         grid = _parse_grid(cells)
         rewards = Rewards() if rewards is None else rewards
@@ -352,6 +359,10 @@ class GridWorld:
             max_steps = checks.positive_int("max_steps", max_steps)
         if gamma is not None:
             gamma = checks.unit_interval("gamma", gamma)
+        if gym_actions is not None:
+            from .gymnasium_maps import check_gym_actions
+
+            gym_actions = check_gym_actions(gym_actions)
 
         grid.setflags(write=False)
         rows, cols = grid.shape
@@ -364,6 +375,7 @@ class GridWorld:
             cell_rewards=own_rewards,
             max_steps=max_steps,
             gamma=gamma,
+            gym_actions=gym_actions,
             rows=rows,
             cols=cols,
             n_states=rows * cols,
@@ -402,6 +414,23 @@ class GridWorld:
         return (_rebuild, (self._grid.tolist(), options))
 
     # -- construction -------------------------------------------------------------------------
+
+    @classmethod
+    def from_gymnasium(cls, env) -> GridWorld:
+        """The world of a Gymnasium FrozenLake or CliffWalking environment.
+
+        Its map and rules are the environment's (probabilities taken from ``P``), checked
+        against ``P`` before it is returned, and ``world.gym_actions`` keeps the
+        environment's action order. See :func:`qwidget.engine.gymnasium_maps.world_from_gymnasium`.
+
+        >>> import gymnasium                                      # doctest: +SKIP
+        >>> world = GridWorld.from_gymnasium(gymnasium.make("FrozenLake-v1"))  # doctest: +SKIP
+        >>> [a.name for a in world.gym_actions]                   # doctest: +SKIP
+        ['LEFT', 'DOWN', 'RIGHT', 'UP']
+        """
+        from .gymnasium_maps import world_from_gymnasium
+
+        return world_from_gymnasium(env)
 
     @classmethod
     def from_text(cls, text: str, **options) -> GridWorld:
