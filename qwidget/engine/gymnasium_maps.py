@@ -1,8 +1,10 @@
 """Worlds from Gymnasium's FrozenLake and CliffWalking, and their action order.
 
-``GridWorld.from_gymnasium(env)`` reads the environment's map and rules and builds the same
-world in qwidget's terms; the model it builds is checked against the environment's own ``P``
-before it is returned, so a world that differs from the environment is never handed out.
+``GridWorld.from_gymnasium(env)`` reads the environment's map and rules here
+(:func:`read_gymnasium`, a plain :class:`GymnasiumMap`), builds the world, and checks the world's
+model against the environment's own ``P`` (:func:`model_differences`) before returning it, so a
+world that differs from the environment is never handed out. This module stands below
+``world.py`` (it imports no engine module), so the world can use it.
 
 Gymnasium numbers the actions differently in each environment (FrozenLake: left, down, right,
 up; CliffWalking: up, right, down, left) and neither as qwidget does (up, down, left, right).
@@ -10,67 +12,66 @@ The world remembers the environment's order as ``world.gym_actions``: ``gym_acti
 qwidget ``Action`` that Gymnasium calls ``i``. ``to_qwidget_order(q, world.gym_actions)`` turns
 a Q table a student filled in Gymnasium's order into qwidget's.
 
-Nothing here imports Gymnasium: the environment is read through its attributes.
+Nothing here imports Gymnasium: the environment is read through its attributes. Actions are
+qwidget's numbers (up 0, down 1, left 2, right 3).
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Sequence
+from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
-
-from .world import Action, GridWorld, Rewards
 
 __all__ = [
     "CLIFF_WALKING_ACTIONS",
     "FROZEN_LAKE_ACTIONS",
-    "check_gym_actions",
+    "GymnasiumMap",
+    "model_differences",
+    "read_gymnasium",
     "to_qwidget_order",
-    "world_from_gymnasium",
 ]
 
-#: FrozenLake's actions 0, 1, 2, 3 as qwidget's.
-FROZEN_LAKE_ACTIONS = (Action.LEFT, Action.DOWN, Action.RIGHT, Action.UP)
-#: CliffWalking's actions 0, 1, 2, 3 as qwidget's.
-CLIFF_WALKING_ACTIONS = (Action.UP, Action.RIGHT, Action.DOWN, Action.LEFT)
+_UP, _DOWN, _LEFT, _RIGHT = range(4)  # qwidget's Action numbers
+#: FrozenLake's actions 0, 1, 2, 3 (left, down, right, up) as qwidget's action numbers.
+FROZEN_LAKE_ACTIONS = (_LEFT, _DOWN, _RIGHT, _UP)
+#: CliffWalking's actions 0, 1, 2, 3 (up, right, down, left) as qwidget's action numbers.
+CLIFF_WALKING_ACTIONS = (_UP, _RIGHT, _DOWN, _LEFT)
 
 # Gymnasium's CliffWalking rules: every move costs 1 (the last, into the goal, too); the cliff
 # costs 100 and sends the agent back to the start without ending the episode.
-_CLIFF_REWARDS = Rewards(step=-1, wall=-1, pit=-100, goal=-1)
+_CLIFF_REWARDS = {"step": -1.0, "wall": -1.0, "pit": -100.0, "goal": -1.0}
+
+
+@dataclass(frozen=True)
+class GymnasiumMap:
+    """What ``GridWorld.from_gymnasium`` builds a world from: the map, rules and model read."""
+
+    text: str
+    rewards: dict[str, float]
+    slip: float
+    pit: str
+    name: str
+    max_steps: int | None
+    gym_actions: tuple[int, ...]
+    P: Any
+
+
 # FrozenLake's default reward_schedule: goal, hole, frozen.
 _LAKE_SCHEDULE = (1, 0, 0)
 
 
-def check_gym_actions(gym_actions: object) -> tuple[Action, ...]:
-    """``gym_actions`` as a tuple of the four ``Action`` members, each once.
-
-    Raises
-    ------
-    ValueError
-        If it is not an ordering of UP, DOWN, LEFT and RIGHT.
-    """
-    try:
-        order = tuple(Action(int(a)) for a in gym_actions)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        order = ()
-    if sorted(order) != list(Action):
-        raise ValueError(
-            "gym_actions must list each of Action.UP, DOWN, LEFT, RIGHT once, in the "
-            f"environment's order, got {gym_actions!r}"
-        )
-    return order
-
-
-def to_qwidget_order(q: np.ndarray, gym_actions: Sequence[Action]) -> np.ndarray:
+def to_qwidget_order(q: np.ndarray, gym_actions: Sequence[int]) -> np.ndarray:
     """A ``(n_states, 4)`` table in Gymnasium's action order, reordered to qwidget's.
 
     Parameters
     ----------
     q : array of shape (n_states, 4)
         Column ``i`` holds the values of Gymnasium's action ``i``.
-    gym_actions : sequence of Action
+    gym_actions : sequence of Action or int
         ``world.gym_actions`` of a world made by ``GridWorld.from_gymnasium``.
 
     Returns
@@ -83,12 +84,14 @@ def to_qwidget_order(q: np.ndarray, gym_actions: Sequence[Action]) -> np.ndarray
     ValueError
         If ``q`` does not have four columns, or ``gym_actions`` is not an ordering of them.
     """
-    order = check_gym_actions(gym_actions)
+    order = [int(a) for a in gym_actions]
+    if sorted(order) != list(range(4)):
+        raise ValueError(f"gym_actions must order the four actions, got {gym_actions!r}")
     table = np.asarray(q)
-    if table.ndim != 2 or table.shape[1] != len(Action):
+    if table.ndim != 2 or table.shape[1] != 4:
         raise ValueError(f"q must have shape (n_states, 4), got {table.shape}")
     ours = np.empty_like(table)
-    ours[:, [int(a) for a in order]] = table
+    ours[:, order] = table
     return ours
 
 
@@ -136,41 +139,41 @@ def _lake_rewards(rows: list[str], P) -> tuple[float, float, float]:
     return paid["G"], paid["H"], paid["F"]
 
 
-def _frozen_lake(env, unwrapped) -> tuple[GridWorld, tuple[Action, ...]]:
+def _frozen_lake(env, unwrapped) -> GymnasiumMap:
     # A map with several starts is Gymnasium's (it picks one at random), not qwidget's: the
     # world's check names it.
     rows = ["".join(c.decode() for c in row) for row in np.asarray(unwrapped.desc)]
     goal, hole, frozen = _lake_rewards(rows, unwrapped.P)
     start = "".join(rows).index("S")
     name, limit = _name_and_limit(env, "FrozenLake")
-    world = GridWorld.from_text(
-        "\n".join(rows),
-        rewards=Rewards(step=frozen, wall=frozen, pit=hole, goal=goal),
+    return GymnasiumMap(
+        text="\n".join(rows),
+        rewards={"step": frozen, "wall": frozen, "pit": hole, "goal": goal},
         slip=_slip(unwrapped.P, start),
         pit="terminal",
         name=name,
         max_steps=limit,
         gym_actions=FROZEN_LAKE_ACTIONS,
+        P=unwrapped.P,
     )
-    return world, FROZEN_LAKE_ACTIONS
 
 
-def _cliff_walking(env, unwrapped) -> tuple[GridWorld, tuple[Action, ...]]:
+def _cliff_walking(env, unwrapped) -> GymnasiumMap:
     cliff = np.asarray(unwrapped._cliff, dtype=bool)
     grid = np.where(cliff, "X", ".").astype("<U1")
     grid.ravel()[int(unwrapped.start_state_index)] = "S"
     grid[-1, -1] = "G"  # Gymnasium's goal: the bottom-right corner
     name, limit = _name_and_limit(env, "CliffWalking")
-    world = GridWorld.from_text(
-        "\n".join("".join(row) for row in grid),
-        rewards=_CLIFF_REWARDS,
+    return GymnasiumMap(
+        text="\n".join("".join(row) for row in grid),
+        rewards=dict(_CLIFF_REWARDS),
         slip=_slip(unwrapped.P, int(unwrapped.start_state_index)),
         pit="restart",
         name=name,
         max_steps=limit,
         gym_actions=CLIFF_WALKING_ACTIONS,
+        P=unwrapped.P,
     )
-    return world, CLIFF_WALKING_ACTIONS
 
 
 def _merged(outcomes) -> dict[tuple[int, float, bool], float]:
@@ -181,12 +184,29 @@ def _merged(outcomes) -> dict[tuple[int, float, bool], float]:
     return table
 
 
-def _differences(world: GridWorld, P, order: tuple[Action, ...]) -> list[str]:
-    """Where the world's model and the environment's ``P`` disagree, on the open states."""
+def model_differences(world, P, gym_actions: Sequence[int]) -> list[str]:
+    """Where a world's model and an environment's ``P`` disagree, on the states with values.
+
+    Parameters
+    ----------
+    world : GridWorld
+        Read through ``open_states`` and ``outcomes`` only.
+    P : dict
+        Gymnasium's ``P[state][action]``: lists of ``(probability, next_state, reward,
+        terminated)``, with the environment's action numbers.
+    gym_actions : sequence of int
+        ``gym_actions[i]`` is qwidget's action for the environment's action ``i``.
+
+    Returns
+    -------
+    list of str
+        One line per state and action that differ (empty when the models agree up to 1e-9).
+    """
+    order = [int(a) for a in gym_actions]
     found = []
     for state in np.flatnonzero(world.open_states):
         for gym_action, action in enumerate(order):
-            ours = _merged(world.outcomes(int(state), int(action)))
+            ours = _merged(world.outcomes(int(state), action))
             theirs = _merged(P[int(state)][gym_action])
             same = ours.keys() == theirs.keys() and all(
                 abs(ours[key] - theirs[key]) <= 1e-9 for key in ours
@@ -198,8 +218,8 @@ def _differences(world: GridWorld, P, order: tuple[Action, ...]) -> list[str]:
     return found
 
 
-def world_from_gymnasium(env) -> GridWorld:
-    """The qwidget world of a Gymnasium FrozenLake or CliffWalking environment.
+def read_gymnasium(env):
+    """The map, rules and model of a Gymnasium FrozenLake or CliffWalking environment.
 
     Parameters
     ----------
@@ -211,34 +231,24 @@ def world_from_gymnasium(env) -> GridWorld:
 
     Returns
     -------
-    GridWorld
-        The same map and rules; its ``P`` equals the environment's after mapping the actions
-        (``world.gym_actions``), up to float rounding, on every state the agent can stand on.
-        ``max_steps`` is the environment's time limit, if it has one.
+    GymnasiumMap or GridWorld
+        What to build the world from (``max_steps`` is the environment's time limit, if it
+        has one); for qwidget's own environment, its world.
 
     Raises
     ------
     ValueError
-        If ``env`` is neither environment, or its model is one qwidget's rules cannot
-        reproduce (the message names the first states that differ).
+        If ``env`` is neither environment.
     """
     unwrapped = getattr(env, "unwrapped", env)
     kind = type(unwrapped).__name__
-    if kind == "GridWorldEnv" and isinstance(getattr(unwrapped, "world", None), GridWorld):
+    if kind == "GridWorldEnv" and hasattr(getattr(unwrapped, "world", None), "outcomes"):
         return unwrapped.world  # qwidget's own environment: already a world, in qwidget's order
     if kind == "FrozenLakeEnv" and hasattr(unwrapped, "desc"):
-        world, order = _frozen_lake(env, unwrapped)
-    elif kind == "CliffWalkingEnv" and hasattr(unwrapped, "_cliff"):
-        world, order = _cliff_walking(env, unwrapped)
-    else:
-        raise ValueError(
-            "GridWorld.from_gymnasium reads Gymnasium's FrozenLake and CliffWalking "
-            f"(gymnasium.make('FrozenLake-v1'), gymnasium.make('CliffWalking-v1')), got {kind}"
-        )
-    differences = _differences(world, unwrapped.P, order)
-    if differences:
-        raise ValueError(
-            f"this {kind} has rules qwidget cannot reproduce; first differences: "
-            + "; ".join(differences[:3])
-        )
-    return world
+        return _frozen_lake(env, unwrapped)
+    if kind == "CliffWalkingEnv" and hasattr(unwrapped, "_cliff"):
+        return _cliff_walking(env, unwrapped)
+    raise ValueError(
+        "GridWorld.from_gymnasium reads Gymnasium's FrozenLake and CliffWalking "
+        f"(gymnasium.make('FrozenLake-v1'), gymnasium.make('CliffWalking-v1')), got {kind}"
+    )

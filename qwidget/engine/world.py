@@ -188,7 +188,7 @@ _WALL, _PIT, _GOAL = int(Cell.WALL), int(Cell.PIT), int(Cell.GOAL)
 #: What ``GridWorld.replace`` can change besides the cells: the rules, the name, and the two
 #: suggestions (``max_steps``, ``gamma``). The name and the suggestions are labels: worlds that
 #: differ only in them are equal.
-_RULES = ("rewards", "slip", "pit", "name", "cell_rewards", "max_steps", "gamma", "gym_actions")
+_RULES = ("rewards", "slip", "pit", "name", "cell_rewards", "max_steps", "gamma")
 
 #: The episode length used when neither the caller nor the world says (the seed's 100 steps).
 DEFAULT_MAX_STEPS = 100
@@ -322,7 +322,7 @@ class GridWorld:
         (``GridWorld.from_gymnasium`` sets it): ``gym_actions[i]`` is the ``Action`` that
         Gymnasium numbers ``i``, so a Q table in Gymnasium's order can be read
         (``qwidget.engine.gymnasium_maps.to_qwidget_order``). ``None`` for other worlds. A label:
-        it changes no table, nor equality.
+        it changes no table, nor equality; ``replace`` and copies keep it.
 
     Raises
     ------
@@ -360,9 +360,7 @@ class GridWorld:
         if gamma is not None:
             gamma = checks.unit_interval("gamma", gamma)
         if gym_actions is not None:
-            from .gymnasium_maps import check_gym_actions
-
-            gym_actions = check_gym_actions(gym_actions)
+            gym_actions = _check_gym_actions(gym_actions)
 
         grid.setflags(write=False)
         rows, cols = grid.shape
@@ -411,6 +409,7 @@ class GridWorld:
         # tables are derived, and the read-only view of the cell rewards cannot be pickled.
         options = {rule: getattr(self, rule) for rule in _RULES}
         options["cell_rewards"] = dict(self.cell_rewards)
+        options["gym_actions"] = self.gym_actions
         return (_rebuild, (self._grid.tolist(), options))
 
     # -- construction -------------------------------------------------------------------------
@@ -427,10 +426,34 @@ class GridWorld:
         >>> world = GridWorld.from_gymnasium(gymnasium.make("FrozenLake-v1"))  # doctest: +SKIP
         >>> [a.name for a in world.gym_actions]                   # doctest: +SKIP
         ['LEFT', 'DOWN', 'RIGHT', 'UP']
-        """
-        from .gymnasium_maps import world_from_gymnasium
 
-        return world_from_gymnasium(env)
+        Raises
+        ------
+        ValueError
+            If ``env`` is neither environment, or its model is one qwidget's rules cannot
+            reproduce (the message names the first states that differ).
+        """
+        from .gymnasium_maps import model_differences, read_gymnasium
+
+        read = read_gymnasium(env)
+        if isinstance(read, GridWorld):  # qwidget's own environment
+            return read
+        world = cls.from_text(
+            read.text,
+            rewards=Rewards(**read.rewards),
+            slip=read.slip,
+            pit=read.pit,
+            name=read.name,
+            max_steps=read.max_steps,
+            gym_actions=read.gym_actions,
+        )
+        differences = model_differences(world, read.P, read.gym_actions)
+        if differences:
+            raise ValueError(
+                f"{read.name} has rules qwidget cannot reproduce; first differences: "
+                + "; ".join(differences[:3])
+            )
+        return world
 
     @classmethod
     def from_text(cls, text: str, **options) -> GridWorld:
@@ -588,6 +611,7 @@ class GridWorld:
             raise ValueError(f"unknown rule {sorted(unknown)}; allowed: {allowed}")
         options = {rule: getattr(self, rule) for rule in _RULES}
         options["cell_rewards"] = dict(self.cell_rewards)
+        options["gym_actions"] = self.gym_actions  # where the world came from stays with it
         cells = changes.pop("cells", self._grid)
         return GridWorld(cells, **(options | changes))
 
@@ -905,6 +929,20 @@ class GridWorld:
             names = ", ".join(f"{a.value} ({a.name})" for a in Action)
             raise ValueError(f"action must be one of {names}, got {action!r}")
         return int(action)
+
+
+def _check_gym_actions(gym_actions: object) -> tuple[Action, ...]:
+    """``gym_actions`` as a tuple of the four actions, each once, in the environment's order."""
+    try:
+        order = tuple(Action(int(a)) for a in gym_actions)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        order = ()
+    if sorted(order) != list(Action):
+        raise ValueError(
+            "gym_actions must list each of Action.UP, DOWN, LEFT, RIGHT once, in the "
+            f"environment's order, got {gym_actions!r}"
+        )
+    return order
 
 
 def _rebuild(cells: list[list[int]], options: dict) -> GridWorld:
