@@ -45,7 +45,17 @@ def test_by_default_the_skeleton_follows_the_installed_widget():
     assert ("locked=" in widget_cell) is widget_takes_locked()
 
 
-def test_the_exercise_accepts_the_engines_answer_and_hides_it(capsys):
+@pytest.fixture
+def forget_my_lesson():
+    """The skeleton's exercise is a teacher's: leave the registry as the other tests expect."""
+    from qwidget.lessons import answers
+
+    yield
+    answers._forget("my-lesson-first-update")
+    answers._REGISTRY.pop("my-lesson-first-update", None)
+
+
+def test_the_exercise_accepts_the_engines_answer_and_hides_it(capsys, forget_my_lesson):
     namespace: dict = {}
     cells = code_of(lesson_skeleton("my-lesson", locked=False))
     for source in cells:
