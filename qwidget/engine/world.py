@@ -317,6 +317,12 @@ class GridWorld:
         A suggested discount in ``[0, 1]`` for this map (a textbook's γ, say): ``Simulation``
         gives it to the learner it makes when given none, and ``train_batch`` uses it when
         given no ``gamma``. A label like ``max_steps``.
+    gym_actions : sequence of Action, optional
+        The action order of the Gymnasium environment this world came from
+        (``GridWorld.from_gymnasium`` sets it): ``gym_actions[i]`` is the ``Action`` that
+        Gymnasium numbers ``i``, so a Q table in Gymnasium's order can be read
+        (``qwidget.engine.gymnasium_maps.to_qwidget_order``). ``None`` for other worlds. A label:
+        it changes no table, nor equality; ``replace`` and copies keep it.
 
     Raises
     ------
@@ -337,6 +343,7 @@ class GridWorld:
         cell_rewards: Mapping[tuple[int, int], float] | None = None,
         max_steps: int | None = None,
         gamma: float | None = None,
+        gym_actions: Sequence[Action | int] | None = None,
     ) -> None:
         grid = _parse_grid(cells)
         rewards = Rewards() if rewards is None else rewards
@@ -352,6 +359,8 @@ class GridWorld:
             max_steps = checks.positive_int("max_steps", max_steps)
         if gamma is not None:
             gamma = checks.unit_interval("gamma", gamma)
+        if gym_actions is not None:
+            gym_actions = _check_gym_actions(gym_actions)
 
         grid.setflags(write=False)
         rows, cols = grid.shape
@@ -364,6 +373,7 @@ class GridWorld:
             cell_rewards=own_rewards,
             max_steps=max_steps,
             gamma=gamma,
+            gym_actions=gym_actions,
             rows=rows,
             cols=cols,
             n_states=rows * cols,
@@ -399,9 +409,51 @@ class GridWorld:
         # tables are derived, and the read-only view of the cell rewards cannot be pickled.
         options = {rule: getattr(self, rule) for rule in _RULES}
         options["cell_rewards"] = dict(self.cell_rewards)
+        options["gym_actions"] = self.gym_actions
         return (_rebuild, (self._grid.tolist(), options))
 
     # -- construction -------------------------------------------------------------------------
+
+    @classmethod
+    def from_gymnasium(cls, env) -> GridWorld:
+        """The world of a Gymnasium FrozenLake or CliffWalking environment.
+
+        Its map and rules are the environment's (probabilities taken from ``P``), checked
+        against ``P`` before it is returned, and ``world.gym_actions`` keeps the
+        environment's action order. See :func:`qwidget.engine.gymnasium_maps.world_from_gymnasium`.
+
+        >>> import gymnasium                                      # doctest: +SKIP
+        >>> world = GridWorld.from_gymnasium(gymnasium.make("FrozenLake-v1"))  # doctest: +SKIP
+        >>> [a.name for a in world.gym_actions]                   # doctest: +SKIP
+        ['LEFT', 'DOWN', 'RIGHT', 'UP']
+
+        Raises
+        ------
+        ValueError
+            If ``env`` is neither environment, or its model is one qwidget's rules cannot
+            reproduce (the message names the first states that differ).
+        """
+        from .gymnasium_maps import model_differences, read_gymnasium
+
+        read = read_gymnasium(env)
+        if isinstance(read, GridWorld):  # qwidget's own environment
+            return read
+        world = cls.from_text(
+            read.text,
+            rewards=Rewards(**read.rewards),
+            slip=read.slip,
+            pit=read.pit,
+            name=read.name,
+            max_steps=read.max_steps,
+            gym_actions=read.gym_actions,
+        )
+        differences = model_differences(world, read.P, read.gym_actions)
+        if differences:
+            raise ValueError(
+                f"{read.name} has rules qwidget cannot reproduce; first differences: "
+                + "; ".join(differences[:3])
+            )
+        return world
 
     @classmethod
     def from_text(cls, text: str, **options) -> GridWorld:
@@ -559,6 +611,7 @@ class GridWorld:
             raise ValueError(f"unknown rule {sorted(unknown)}; allowed: {allowed}")
         options = {rule: getattr(self, rule) for rule in _RULES}
         options["cell_rewards"] = dict(self.cell_rewards)
+        options["gym_actions"] = self.gym_actions  # where the world came from stays with it
         cells = changes.pop("cells", self._grid)
         return GridWorld(cells, **(options | changes))
 
@@ -876,6 +929,20 @@ class GridWorld:
             names = ", ".join(f"{a.value} ({a.name})" for a in Action)
             raise ValueError(f"action must be one of {names}, got {action!r}")
         return int(action)
+
+
+def _check_gym_actions(gym_actions: object) -> tuple[Action, ...]:
+    """``gym_actions`` as a tuple of the four actions, each once, in the environment's order."""
+    try:
+        order = tuple(Action(int(a)) for a in gym_actions)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        order = ()
+    if sorted(order) != list(Action):
+        raise ValueError(
+            "gym_actions must list each of Action.UP, DOWN, LEFT, RIGHT once, in the "
+            f"environment's order, got {gym_actions!r}"
+        )
+    return order
 
 
 def _rebuild(cells: list[list[int]], options: dict) -> GridWorld:
