@@ -1,9 +1,9 @@
 """qwidget: teach tabular Q-learning in Jupyter.
 
 The engine (``GridWorld``, ``QLearner``, ``Simulation``, ``value_iteration``, ``train_batch``)
-needs only numpy. ``QLearningWidget`` (and ``InvalidValue``, the error its bad values raise) is
-imported on first use, so the engine works, and imports quickly, where no widget library is
-installed.
+needs only numpy. ``QLearningWidget``, ``ComparisonWidget`` (several methods side by side) and
+``InvalidValue`` (the error their bad values raise) are imported on first use, so the engine
+works, and imports quickly, where no widget library is installed.
 """
 
 from .engine import (
@@ -47,6 +47,7 @@ __all__ = [
     "BatchResult",
     "Cell",
     "Choice",
+    "ComparisonWidget",
     "GridWorld",
     "InvalidValue",
     "Planning",
@@ -74,7 +75,7 @@ __all__ = [
 
 
 def __getattr__(name: str):
-    if name in ("QLearningWidget", "InvalidValue"):
+    if name in ("QLearningWidget", "ComparisonWidget", "InvalidValue"):
         from . import widget
 
         return getattr(widget, name)

@@ -1,12 +1,12 @@
 """The widget: ipywidgets and ipycanvas around the engine.
 
 ``scene`` (and ``svg``) are pure and import no widget library, so the lessons and the Gymnasium
-adapter can use them anywhere; ``QLearningWidget`` and ``InvalidValue`` (the one error class
-for values the widget refuses: a ``ValueError`` and a ``traitlets.TraitError``) are imported
-on first use.
+adapter can use them anywhere; ``QLearningWidget``, ``ComparisonWidget`` and ``InvalidValue``
+(the one error class for values the widgets refuse: a ``ValueError`` and a
+``traitlets.TraitError``) are imported on first use.
 """
 
-__all__ = ["InvalidValue", "QLearningWidget"]
+__all__ = ["ComparisonWidget", "InvalidValue", "QLearningWidget"]
 
 
 def __getattr__(name: str):
@@ -14,6 +14,10 @@ def __getattr__(name: str):
         from .app import QLearningWidget
 
         return QLearningWidget
+    if name == "ComparisonWidget":
+        from .comparison import ComparisonWidget
+
+        return ComparisonWidget
     if name == "InvalidValue":
         from .traits import InvalidValue
 
