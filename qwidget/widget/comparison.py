@@ -33,6 +33,7 @@ from .comparison_panels import (
     column_title_html,
     curve_title_html,
     repeat_html,
+    status_html,
     summary_html,
 )
 from .controls import SPEED_MAX, bind
@@ -301,7 +302,7 @@ class ComparisonWidget(widgets.VBox):
         return self.errors.guard(callback, before=self._runner.touch)
 
     def _say(self, message: str, warn: bool = False) -> None:
-        self._status.value = panels.status_html(message, warn)
+        self._status.value = status_html(message, warn)
 
     # -- the traits and the engine ----------------------------------------------------------
 

@@ -16,6 +16,7 @@ import ipywidgets as widgets
 
 from ..engine.agents import ALL_METHODS
 from ..engine.comparison import LAST_EPISODES, Comparison, Repeat, Route
+from . import panels
 from .comparison_curve import METHOD_COLOURS
 from .controls import SPEED_MAX, _button, _row, _slider
 
@@ -27,6 +28,7 @@ __all__ = [
     "repeat_html",
     "curve_title_html",
     "ROUTE_WORDS",
+    "status_html",
 ]
 
 #: How a greedy route's kind reads in the text.
@@ -106,9 +108,19 @@ def curve_title_html(window: int) -> str:
     """The learning curve's heading: what the solid and the dashed lines are."""
     return (
         '<div class="qw-h">📈 Learning curves <span class="qw-muted">· reward per episode, '
-        f"{window}-episode average: this run ━, a Repeat's mean ┅ with ± 1 standard error "
-        "shaded</span></div>"
+        f"{window}-episode average: solid lines this run, dashed lines a Repeat's mean with "
+        "± 1 standard error shaded</span></div>"
     )
+
+
+def status_html(message: str = "", warn: bool = False) -> str:
+    """The status line beside the title; without a message, what the buttons do."""
+    if not message:
+        return (
+            '<span class="qw-muted">Run, Step and Train drive every agent at once, with the '
+            "same random numbers; Repeat trains many fresh runs.</span>"
+        )
+    return panels.status_html(message, warn)
 
 
 @dataclass

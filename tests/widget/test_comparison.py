@@ -32,6 +32,8 @@ def test_it_is_exported_lazily_and_is_one_widget(cliff):
     assert [sim.learner.method for sim in cliff.simulations] == ["q-learning", "sarsa"]
     assert {sim.learner.seed for sim in cliff.simulations} == {0}
     assert "Q-learning vs Sarsa" in cliff.children[1].children[0].value
+    # The status line speaks of what this widget does: it has no map editing.
+    assert "every agent at once" in cliff._status.value and "edit" not in cliff._status.value
 
 
 def test_one_step_moves_every_agent_with_the_same_roll(cliff):
