@@ -256,6 +256,7 @@ class ComparisonWidget(widgets.VBox):
         self.errors = ErrorArea()
         self._status = widgets.HTML()
         self._status.add_class("qw-status")
+        self._say("")
         self._summary = widgets.HTML(layout=widgets.Layout(width="100%"))
         self._summary.add_class("qw-compare-summary-line")
         self._repeat_line = widgets.HTML(layout=widgets.Layout(width="100%"))
