@@ -85,10 +85,14 @@ class Route:
         The cells visited, the start first.
     kind : str
         ``"safe"``, ``"edge"`` or ``"none"`` (see the module's docstring).
+    ties : int
+        In how many cells of the route several actions were best (a fresh table ties
+        everywhere): the route there is one of several, not yet what Q settled on.
     """
 
     states: tuple[int, ...]
     kind: str
+    ties: int = 0
 
     @property
     def length(self) -> int | None:
@@ -136,8 +140,10 @@ def greedy_route(world: GridWorld, q: np.ndarray) -> Route:
     moves = world.transitions
     state, visited = world.start, [world.start]
     seen = {world.start}
+    ties = 0
     for _ in range(world.n_states):
         targets = [int(moves[state][a][0][0]) for a in np.flatnonzero(best[state])]
+        ties += len(targets) > 1
         fresh = [target for target in targets if target not in seen]
         state = fresh[0] if fresh else targets[0]
         visited.append(state)
@@ -146,10 +152,10 @@ def greedy_route(world: GridWorld, q: np.ndarray) -> Route:
             break
         seen.add(state)
     if not (world.terminal[state] and world.goal[state]):
-        return Route(tuple(visited), "none")
+        return Route(tuple(visited), "none", ties)
     near = _next_to_pits(world)
     along = any(near[a] and near[b] for a, b in zip(visited[:-1], visited[1:], strict=True))
-    return Route(tuple(visited), "edge" if along else "safe")
+    return Route(tuple(visited), "edge" if along else "safe", ties)
 
 
 def _label(method: str) -> str:

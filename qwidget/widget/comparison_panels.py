@@ -58,10 +58,14 @@ def column_title_html(method: str, index: int) -> str:
 
 
 def _route_text(route: Route) -> str:
+    notes = [] if route.length is None else [ROUTE_WORDS[route.kind]]
+    if route.ties:  # one of several equally good paths, not yet what Q settled on
+        notes.append(f"ties in {route.ties} cell{'s' if route.ties != 1 else ''}")
+    said = f" ({'; '.join(notes)})" if notes else ""
     if route.length is None:
-        return "greedy path: reaches no goal"
+        return f"greedy path: reaches no goal{said}"
     moves = "move" if route.length == 1 else "moves"
-    return f"greedy path {route.length} {moves} ({ROUTE_WORDS[route.kind]})"
+    return f"greedy path {route.length} {moves}{said}"
 
 
 def summary_html(comparison: Comparison) -> str:

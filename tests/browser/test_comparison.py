@@ -17,7 +17,8 @@ from qwidget.engine.world import Cell
 from qwidget.widget import scene
 from qwidget.widget.comparison_curve import METHOD_COLOURS
 
-from .harness import new_notebook
+from .harness import new_notebook, write_notebook
+from .test_voila import serve_voila
 from .widget_page import close_to, kernel_value, make_room, save, screen_rgb, wait_until
 
 WIDGET = """\
@@ -27,6 +28,11 @@ w = qw.ComparisonWidget(methods=("q-learning", "sarsa"), preset="CliffWalking", 
 w"""
 
 RESET = "w.pause(); w.speed = 20; w.reset_all(); w.errors.clear()"
+
+#: For Voilà: the widget as the notebook's last expression, nothing else.
+ALONE = """\
+import qwidget as qw
+qw.ComparisonWidget(methods=("q-learning", "sarsa"), preset="CliffWalking", seed=0)"""
 
 
 @pytest.fixture(scope="module")
@@ -149,3 +155,46 @@ def test_train_and_repeat_draw_a_line_per_method_and_say_the_counts(page):
                     found[colour] = True
     assert all(found.values()), found  # a line in each method's colour
     save(nb.page.locator(".qw-compare"), "comparison-repeat")
+
+
+@pytest.fixture(scope="module")
+def comparison_voila(tmp_path_factory):
+    """Voilà serving a notebook whose only output is a ComparisonWidget; yields its URL."""
+    notebook = tmp_path_factory.mktemp("comparison-app") / "comparison.ipynb"
+    write_notebook(notebook, [ALONE])
+    yield from serve_voila(notebook, tmp_path_factory)
+
+
+def test_voila_paints_both_grids_and_step_moves_both(browser, comparison_voila):
+    page = browser.new_page(viewport={"width": 1280, "height": 1400}, device_scale_factor=1)
+    page.set_default_timeout(60_000)
+    errors: list[str] = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    try:
+        page.goto(comparison_voila)
+        grids = page.locator(".qw-compare .qw-canvas")
+        grids.first.wait_for(state="visible", timeout=90_000)
+        wait_until(lambda: grids.count() == 2)
+        width = grids.first.evaluate("c => c.getBoundingClientRect().width")
+        size = round((width - 1) / 12)  # CliffWalking is 12 cells wide
+        # Drawn while the notebook ran on the server, repainted once the page's canvas is
+        # ready: not blank.
+        for index in range(2):
+            element = grids.nth(index)
+            wait_until(
+                lambda e=element: close_to(
+                    screen_rgb(e, *corner(size, 11, 3)), scene.CELL_RGB[Cell.GOAL]
+                ),
+                timeout=30,
+            )
+            assert close_to(screen_rgb(element, *corner(size, 0, 3)), scene.CELL_RGB[Cell.START])
+            assert shows_agent(element, size, 0, 3)
+        assert "import qwidget" not in page.locator("body").inner_text()
+        page.locator(".qw-compare .qw-step").click()
+        stats = page.locator(".qw-compare .qw-stats")
+        for index in range(2):
+            wait_until(lambda i=index: re.search(r"\b1\s+Step", stats.nth(i).inner_text()))
+        save(page.locator(".qw-compare"), "comparison-voila")
+        assert not [e for e in errors if "setAttr" in e or "Uncaught" in e], errors
+    finally:
+        page.close()

@@ -40,8 +40,14 @@ def free_port() -> int:
 @pytest.fixture(scope="module")
 def voila(tmp_path_factory) -> Iterator[str]:
     """``voila app.ipynb`` from a temporary copy, on 127.0.0.1; yields its URL."""
+    yield from serve_voila(APP, tmp_path_factory)
+
+
+def serve_voila(notebook: Path, tmp_path_factory) -> Iterator[str]:
+    """Serve a temporary copy of ``notebook`` with Voilà on 127.0.0.1; yield its URL, then stop
+    the server (for a module-scoped fixture: ``yield from serve_voila(path, factory)``)."""
     root, state = tmp_path_factory.mktemp("voila-root"), tmp_path_factory.mktemp("voila-state")
-    shutil.copy(APP, root / "app.ipynb")
+    shutil.copy(notebook, root / "app.ipynb")
     port = free_port()
     env = {
         **os.environ,

@@ -202,3 +202,11 @@ def test_load_refuses_what_is_no_comparison(tmp_path, simple):
     data["simulations"][1] = Comparison(qw.presets.load("Cliff")).to_dict()["simulations"][1]
     with pytest.raises(ValueError, match="one world"):
         Comparison.from_dict(data)
+
+
+def test_a_route_counts_the_cells_where_it_broke_a_tie(cliff):
+    fresh = greedy_route(cliff, np.zeros((cliff.n_states, 4)))
+    assert fresh.ties == len(fresh.states) - 1  # every cell walked ties
+    learned = Comparison(cliff, **CLIFF_ARGS)
+    learned.train(300)
+    assert learned.routes()[0].ties < fresh.ties
