@@ -249,10 +249,15 @@ class Repeat:
             f"{count} of {self.runs} {_label(method)} runs"
             for method, count in zip(self.methods, self.count("safe"), strict=True)
         ]
-        rewards = " vs ".join(
+        each = [
             f"{_minus(mean)} ± {sd:.1f}"
             for mean, sd in zip(self.last_mean, self.last_sd, strict=True)
-        )
+        ]
+        if len(each) == 2:  # in the order of the counts, as the textbook compares two
+            rewards = " vs ".join(each)
+        else:  # with more, each number names its method
+            named = zip(self.methods, each, strict=True)
+            rewards = ", ".join(f"{_label(method)} {text}" for method, text in named)
         last = f"the last {self.window} episodes" if self.window > 1 else "the last episode"
         return (
             f"safe route in {', '.join(counts)}; mean reward over {last} {rewards} (± sd over runs)"
@@ -475,17 +480,7 @@ class Comparison:
             If a method is not one of the batch engine's one-step rules (the message names
             them), or ``runs`` or ``episodes`` is not a positive integer.
         """
-        others = [method for method in self.methods if method not in METHODS]
-        if others:
-            raise ValueError(
-                f"Repeat runs the one-step rules ({', '.join(METHODS)}) with the batch engine, "
-                f"not {', '.join(others)}"
-            )
-        runs = checks.positive_int("runs", runs)
-        episodes = checks.positive_int("episodes", episodes)
-        seed = checks.seed(seed)
-        if seed is None:
-            seed = int(np.random.SeedSequence().generate_state(1)[0])
+        runs, episodes, seed = self.check_repeat(runs, episodes, seed)
         rewards, routes = [], []
         for sim in self.simulations:
             learner = sim.learner
@@ -505,6 +500,28 @@ class Comparison:
             rewards.append(batch.episode_rewards)
             routes.append(tuple(greedy_route(sim.world, q).kind for q in batch.q))
         return Repeat(self.methods, np.stack(rewards), tuple(routes), seed)
+
+    def check_repeat(self, runs: int, episodes: int, seed: int | None) -> tuple[int, int, int]:
+        """The arguments of :meth:`repeat`, checked, with a None seed drawn; before a long
+        Repeat starts, so that bad ones change nothing.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`repeat`.
+        """
+        others = [method for method in self.methods if method not in METHODS]
+        if others:
+            raise ValueError(
+                f"Repeat runs the one-step rules ({', '.join(METHODS)}) with the batch engine, "
+                f"not {', '.join(others)}"
+            )
+        runs = checks.positive_int("runs", runs)
+        episodes = checks.positive_int("episodes", episodes)
+        seed = checks.seed(seed)
+        if seed is None:
+            seed = int(np.random.SeedSequence().generate_state(1)[0])
+        return runs, episodes, seed
 
     # -- saving -----------------------------------------------------------------------------
 

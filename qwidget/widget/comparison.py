@@ -57,6 +57,8 @@ CONTROLLED = {
 LEARNING = ("alpha", "gamma", "epsilon", "decay_epsilon", "epsilon_decay", "epsilon_min")
 #: Each grid's width in pixels, by how many grids there are (four wrap into two rows).
 GRID_TARGETS = {2: 440, 3: 340, 4: 340}
+#: The learning curve's width in pixels, at least: two columns of statistics cards.
+CURVE_WIDTH = 880
 
 
 class ComparisonWidget(widgets.VBox):
@@ -247,9 +249,17 @@ class ComparisonWidget(widgets.VBox):
             column = widgets.VBox([title, painter.canvas, stats])
             column.add_class("qw-compare-grid")
             columns.append(column)
-        grids = widgets.HBox(columns, layout=widgets.Layout(grid_gap="14px", flex_flow="row wrap"))
+        # Four grids in two rows of two, so the curve below is as wide as a row.
+        rows = [columns] if len(columns) < 4 else [columns[:2], columns[2:]]
+        grids = widgets.VBox(
+            [
+                widgets.HBox(row, layout=widgets.Layout(grid_gap="14px", flex_flow="row wrap"))
+                for row in rows
+            ]
+        )
+        # As wide as a row of two columns (each at least as wide as its statistics card).
         width = sum(p.canvas.width for p in self.painters[:2]) + 14
-        self.curve = ComparisonCurve(width=max(600, width), height=180)
+        self.curve = ComparisonCurve(width=max(CURVE_WIDTH, width), height=180)
         self._ui = build_comparison_controls(
             parameters.preset_options(self._custom_world), self.preset, repeat_runs
         )
@@ -540,8 +550,17 @@ class ComparisonWidget(widgets.VBox):
             ``episodes`` is not a positive integer.
         """
         with refusing():
-            result = self._comparison.repeat(runs, episodes, self.seed if seed is None else seed)
+            runs, episodes, seed = self._comparison.check_repeat(
+                runs, episodes, self.seed if seed is None else seed
+            )
         self._runner.stop()
+        # Sent at once, while the runs train (a few seconds for 30 runs of the cliff).
+        self._say(f"Repeating: {runs} runs of each method, {episodes} episodes each…")
+        self._ui.repeat.disabled = True
+        try:
+            result = self._comparison.repeat(runs, episodes, seed)
+        finally:
+            self._ui.repeat.disabled = False
         self.last_repeat = result
         self._repeat_parameters = f"α {self.alpha:g}, γ {self.gamma:g}, ε {self.epsilon:g}"
         self._say(f"Repeat: {result.runs} runs of each method, {result.episodes} episodes each.")

@@ -198,3 +198,32 @@ def test_voila_paints_both_grids_and_step_moves_both(browser, comparison_voila):
         assert not [e for e in errors if "setAttr" in e or "Uncaught" in e], errors
     finally:
         page.close()
+
+
+def test_four_methods_show_four_grids_in_two_rows(notebook):
+    nb = notebook(
+        [
+            "import qwidget as qw\n"
+            "w = qw.ComparisonWidget(methods=('q-learning', 'sarsa', 'expected-sarsa', "
+            "'double-q'), preset='CliffWalking', seed=0)\n"
+            "w.train(100); w.repeat(runs=5, episodes=100)\n"
+            "w"
+        ]
+    )
+    make_room(nb)
+    grids = nb.page.locator(".qw-compare .qw-canvas")
+    wait_until(lambda: grids.count() == 4)
+    size = int(kernel_value(nb, "w.painters[0].grid.cell_size"))
+    boxes = [grids.nth(i).bounding_box() for i in range(4)]
+    assert boxes[0]["y"] == boxes[1]["y"] < boxes[2]["y"] == boxes[3]["y"]  # two rows of two
+    for index in range(4):
+        element = grids.nth(index)
+        wait_until(
+            lambda e=element: close_to(
+                screen_rgb(e, *corner(size, 11, 3)), scene.CELL_RGB[Cell.GOAL]
+            )
+        )
+    line = nb.page.locator(".qw-compare-repeat-line")
+    wait_until(lambda: "of 5 Double Q-learning runs" in line.inner_text())
+    save(nb.page.locator(".qw-compare"), "comparison-four")
+    assert kernel_value(nb, "w.errors.text") == ""

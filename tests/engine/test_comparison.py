@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -210,3 +211,10 @@ def test_a_route_counts_the_cells_where_it_broke_a_tie(cliff):
     learned = Comparison(cliff, **CLIFF_ARGS)
     learned.train(300)
     assert learned.routes()[0].ties < fresh.ties
+
+
+def test_with_more_than_two_methods_each_reward_names_its_method(simple):
+    three = Comparison(simple, ("q-learning", "sarsa", "expected-sarsa"))
+    text = three.repeat(runs=2, episodes=5).describe()
+    assert re.search(r"last 5 episodes Q-learning −?\d+\.\d ± \d", text)
+    assert re.search(r", Expected Sarsa −?\d+\.\d ± \d", text) and " vs " not in text

@@ -136,9 +136,10 @@ def test_repeat_refuses_rules_beyond_one_step():
     w = qw.ComparisonWidget(methods=("q-learning", "dyna-q"), preset="Simple")
     try:
         w.step()  # live they work
+        status = w._status.value
         with pytest.raises(InvalidValue, match="one-step rules.*not dyna-q"):
             w.repeat(runs=2, episodes=5)
-        assert w.last_repeat is None
+        assert w.last_repeat is None and w._status.value == status  # nothing changed
     finally:
         w.close()
 
@@ -164,6 +165,8 @@ def test_four_methods_get_four_grids():
     w = qw.ComparisonWidget(methods=methods, preset="Simple")
     try:
         assert len(w.painters) == 4
+        grids = w.children[3]
+        assert [len(row.children) for row in grids.children] == [2, 2]  # two rows of two
         assert w.methods == methods
         records = w.step()
         assert len({record.choice.roll for record in records}) == 1
@@ -228,3 +231,12 @@ def test_smoothing_and_the_range_of_the_curve():
     # The first episodes' huge losses do not set the range: the rest stays readable.
     assert lines.low > -1000
     assert lines.live[0][:, 1].max() <= 100.0  # clipped onto the box
+
+
+def test_bad_repeat_arguments_change_nothing(cliff):
+    cliff.repeat(runs=2, episodes=10)
+    kept = cliff.last_repeat
+    for runs, episodes, message in ((0, 10, "runs must be"), (2, 1.5, "episodes must be")):
+        with pytest.raises(InvalidValue, match=message):
+            cliff.repeat(runs=runs, episodes=episodes)
+        assert cliff.last_repeat is kept
