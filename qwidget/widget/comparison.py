@@ -38,6 +38,7 @@ from .comparison_panels import (
 )
 from .controls import SPEED_MAX, bind
 from .errors import ErrorArea
+from .interaction import GridInput
 from .parameters import CUSTOM, Learning
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .traits import Choice, Flag, Milliseconds, Seconds, UnitInterval, instance_of, refusing
@@ -175,6 +176,7 @@ class ComparisonWidget(widgets.VBox):
         self._custom_world: GridWorld | None = None
         self._curve_key: tuple | None = None
         self._generation = 0
+        self._hover: tuple[int, int] | None = None
         self.last_repeat: Repeat | None = None
         self._repeat_parameters = ""
         self._runner = Runner(
@@ -239,6 +241,7 @@ class ComparisonWidget(widgets.VBox):
             GridPainter(comparison.world, cell_size, target=target) for _ in comparison.methods
         )
         self._stats = tuple(widgets.HTML() for _ in comparison.methods)
+        self._hovers = tuple(widgets.HTML() for _ in comparison.methods)
         columns = []
         for index, (method, painter, stats) in enumerate(
             zip(comparison.methods, self.painters, self._stats, strict=True)
@@ -246,7 +249,8 @@ class ComparisonWidget(widgets.VBox):
             stats.add_class("qw-card")
             stats.add_class("qw-stats")
             title = widgets.HTML(column_title_html(method, index))
-            column = widgets.VBox([title, painter.canvas, stats])
+            self._hovers[index].add_class("qw-hover")
+            column = widgets.VBox([title, painter.canvas, self._hovers[index], stats])
             column.add_class("qw-compare-grid")
             columns.append(column)
         # Four grids in two rows of two, so the curve below is as wide as a row.
@@ -305,8 +309,19 @@ class ComparisonWidget(widgets.VBox):
         ui.train.on_click(guard(lambda _: self._train_clicked()))
         ui.repeat.on_click(guard(lambda _: self._repeat_clicked()))
         ui.show_speed(self.speed)
-        for painter in self.painters:  # a reload or a new view (Voilà) starts blank
-            painter.canvas.on_client_ready(guard(lambda: self.render(full=True)))
+        # The mouse over any grid picks the same cell in all of them, so the class reads each
+        # method's four Q values of that cell side by side; a press edits nothing here. A
+        # reload or a new view (Voilà) starts blank: on_ready repaints.
+        self._mice = tuple(
+            GridInput(
+                painter,
+                guard=guard,
+                on_press=lambda x, y: None,
+                on_hover=lambda mouse_index=index: self._hovered(mouse_index),
+                on_ready=lambda: self.render(full=True),
+            )
+            for index, painter in enumerate(self.painters)
+        )
         self.curve.canvas.on_client_ready(guard(self._on_curve_ready))
 
     def _guard(self, callback: Callable) -> Callable:
@@ -378,6 +393,9 @@ class ComparisonWidget(widgets.VBox):
         old = self._comparison
         self._comparison = self._new_comparison(old.methods, world, old.seed, limit)
         self._forget_repeat()
+        self._hover = None
+        for mouse in self._mice:
+            mouse.forget()
         self._generation += 1
         self.render(full=True)
         self._say(f"Environment {preset}: every method starts afresh.")
@@ -434,6 +452,10 @@ class ComparisonWidget(widgets.VBox):
 
     def _on_curve_ready(self) -> None:
         self._curve_key = None
+        self.render()
+
+    def _hovered(self, index: int) -> None:
+        self._hover = self._mice[index].hover
         self.render()
 
     def _forget_repeat(self) -> None:
@@ -594,11 +616,13 @@ class ComparisonWidget(widgets.VBox):
             for painter in self.painters:
                 painter.forget()
             self._curve_key = None
-        for sim, painter, stats in zip(
-            comparison.simulations, self.painters, self._stats, strict=True
+        hover = self._hover
+        for sim, painter, stats, hovered in zip(
+            comparison.simulations, self.painters, self._stats, self._hovers, strict=True
         ):
-            painter.paint(GridView.of(sim, None, self.show_policy))
+            painter.paint(GridView.of(sim, hover, self.show_policy))
             stats.value = panels.stats_html(sim)
+            hovered.value = panels.hover_html(sim.world, sim.learner.q, hover)
         # Every frame: the greedy paths change with every update (a walk of a few states).
         self._summary.value = summary_html(comparison)
         episodes = tuple(sim.episode for sim in comparison.simulations)

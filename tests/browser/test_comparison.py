@@ -157,6 +157,27 @@ def test_train_and_repeat_draw_a_line_per_method_and_say_the_counts(page):
     save(nb.page.locator(".qw-compare"), "comparison-repeat")
 
 
+def test_hovering_one_grid_reads_the_cell_in_both(page):
+    nb, grids, size = page
+    nb.kernel("w.train(50)")
+    grids[0].hover(position={"x": 3.5 * size, "y": 2.5 * size})
+    hovers = nb.page.locator(".qw-compare .qw-hover")
+    for index in range(2):
+        wait_until(lambda i=index: hovers.nth(i).inner_text().startswith("Cell (3,2)"))
+    shown = [hovers.nth(i).inner_text() for i in range(2)]
+    for index in range(2):
+        values = kernel_value(
+            nb,
+            f"' '.join(f'{{v:.2f}}' for v in w.simulations[{index}].learner.q"
+            "[w.world.state_of(3, 2)])",
+        ).split()
+        assert re.findall(r"-?\d+\.\d\d", shown[index]) == values
+    # The hovered cell is outlined in the other grid too (white, on the overlay).
+    edge = screen_rgb(grids[1], 3 * size + 2.5, 2 * size + 0.5 * size)
+    assert min(edge) > 200, edge
+    save(nb.page.locator(".qw-compare"), "comparison-hover")
+
+
 @pytest.fixture(scope="module")
 def comparison_voila(tmp_path_factory):
     """Voilà serving a notebook whose only output is a ComparisonWidget; yields its URL."""

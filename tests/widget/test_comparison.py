@@ -240,3 +240,18 @@ def test_bad_repeat_arguments_change_nothing(cliff):
         with pytest.raises(InvalidValue, match=message):
             cliff.repeat(runs=runs, episodes=episodes)
         assert cliff.last_repeat is kept
+
+
+def test_hovering_one_grid_reads_that_cell_in_every_grid(cliff):
+    cliff.train(50)
+    size = cliff.painters[0].grid.cell_size
+    cliff._mice[1]._mouse_move(3.5 * size, 2.5 * size)  # cell (3, 2) of Sarsa's grid
+    state = cliff.world.state_of(3, 2)
+    for sim, hover in zip(cliff.simulations, cliff._hovers, strict=True):
+        assert hover.value.startswith("<b>Cell (3,2)</b>")
+        assert qw.widget.panels.number(sim.learner.q[state, 0], 2) in hover.value
+    assert cliff._hovers[0].value != cliff._hovers[1].value  # each method's own numbers
+    cliff._mice[1]._mouse_out()
+    assert all("Hover over a cell" in hover.value for hover in cliff._hovers)
+    cliff._mice[0]._mouse_down(3.5 * size, 2.5 * size)  # a press edits nothing
+    assert cliff.world == qw.presets.load("CliffWalking")
