@@ -33,6 +33,7 @@ from .interaction import GridInput, edit_cell
 from .parameters import CUSTOM, Learning
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
+from .snapshot import Snapshot
 from .traits import Choice, Flag, Milliseconds, Seconds, UnitInterval, instance_of, refusing
 
 __all__ = ["QLearningWidget"]
@@ -41,7 +42,7 @@ __all__ = ["QLearningWidget"]
 METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
 
-class QLearningWidget(widgets.VBox, DynamicProgramming):
+class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
