@@ -1,9 +1,9 @@
 """qwidget: teach tabular Q-learning in Jupyter.
 
 The engine (``GridWorld``, ``QLearner``, ``Simulation``, ``value_iteration``, ``train_batch``)
-needs only numpy. ``QLearningWidget`` (and ``InvalidValue``, the error its bad values raise) is
-imported on first use, so the engine works, and imports quickly, where no widget library is
-installed.
+needs only numpy. ``QLearningWidget`` (and ``InvalidValue``, the error its bad values raise) and
+``show`` (paint any Q table in the widget's grid) are imported on first use, so the engine
+works, and imports quickly, where no widget library is installed.
 """
 
 from .engine import (
@@ -68,6 +68,7 @@ __all__ = [
     "policy_iteration",
     "predict_values",
     "presets",
+    "show",
     "train_batch",
     "value_iteration",
 ]
@@ -78,4 +79,8 @@ def __getattr__(name: str):
         from . import widget
 
         return getattr(widget, name)
+    if name == "show":  # paints a Q table in the widget's grid: needs the widget libraries
+        from .widget.show import show
+
+        return show
     raise AttributeError(f"module 'qwidget' has no attribute {name!r}")

@@ -26,7 +26,7 @@ from ..engine.agents import METHODS
 from ..engine.simulation import Simulation
 from .svg import render_svg
 
-__all__ = ["SVG_MIME", "Snapshot", "caption", "snapshot_svg"]
+__all__ = ["SVG_MIME", "Snapshot", "caption", "snapshot_svg", "titled"]
 
 #: The mime type of the static picture.
 SVG_MIME = "image/svg+xml"
@@ -97,8 +97,13 @@ def snapshot_svg(
         title=line,
         values=numbers,
     )
+    return titled(svg, line)
+
+
+def titled(svg: str, text: str) -> str:
+    """``svg`` with ``text`` as its ``<title>`` (a tooltip, and what a screen reader reads)."""
     opening, rest = svg.split(">", 1)
-    return f"{opening}>\n<title>{escape(line)}</title>{rest}"
+    return f"{opening}>\n<title>{escape(text)}</title>{rest}"
 
 
 class Snapshot:
