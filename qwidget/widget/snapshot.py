@@ -24,6 +24,7 @@ import numpy as np
 
 from ..engine.agents import METHODS
 from ..engine.simulation import Simulation
+from . import colab
 from .svg import render_svg
 
 __all__ = ["SVG_MIME", "Snapshot", "caption", "snapshot_svg", "titled"]
@@ -114,7 +115,8 @@ class Snapshot:
     ``show_policy``, ``show_numbers`` and cell size); another widget overrides
     ``_snapshot()``. ``text/plain`` stays the widget's ``repr``. The picture is the grid as it
     was when the widget was displayed: a cell that trains and then shows the widget stores the
-    trained grid, and later steps change only the live view.
+    trained grid, and later steps change only the live view. In Google Colab the first display
+    also switches on Colab's custom widget manager (:mod:`~qwidget.widget.colab`).
     """
 
     def _snapshot(self) -> str:
@@ -127,6 +129,8 @@ class Snapshot:
         )
 
     def _repr_mimebundle_(self, **kwargs):
+        # In Colab the custom widget manager must be on before the output renders.
+        metadata = colab.output_metadata()
         data = super()._repr_mimebundle_(**kwargs)
         if data is None:  # ipywidgets gives no bundle for a widget without a view
             return data
@@ -136,4 +140,4 @@ class Snapshot:
             # A table a student's own code filled with NaN, say: the live widget still shows
             # (and says what is wrong); only the static copy is missing, and the warning says so.
             warnings.warn(f"no static picture of the widget: {error}", stacklevel=2)
-        return data
+        return (data, metadata) if metadata else data
