@@ -131,6 +131,13 @@ class LabServer:
     token: str
     process: subprocess.Popen
     log_path: Path
+    #: Which front end serves it: ``"jupyterlab"`` or ``"notebook"`` (Notebook 7).
+    app: str = "jupyterlab"
+
+    def notebook_url(self, name: str) -> str:
+        """The address that opens notebook ``name`` in this front end (tabs not restored)."""
+        path = FRONT_ENDS[self.app][1]
+        return f"{self.url}/{path}/{name}?token={self.token}&reset"
 
     def api(self, method: str, path: str) -> object:
         """Call the server's REST API (``path`` like ``/api/sessions``); return decoded JSON."""
@@ -163,10 +170,22 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
+#: The front ends :func:`start_lab` can start: module -> (its app's config class, the path
+#: under which it opens a notebook).
+FRONT_ENDS = {"jupyterlab": ("LabApp", "lab/tree"), "notebook": ("JupyterNotebookApp", "notebooks")}
+
+
 def start_lab(
-    root_dir: Path, state_dir: Path, overrides: dict = MAIN_SHELL_COMMS, timeout: float = 60
+    root_dir: Path,
+    state_dir: Path,
+    overrides: dict = MAIN_SHELL_COMMS,
+    timeout: float = 60,
+    app: str = "jupyterlab",
 ) -> LabServer:
     """Start JupyterLab on 127.0.0.1 serving ``root_dir``; wait until ``/api/status`` answers.
+
+    ``app="notebook"`` starts Jupyter Notebook 7 instead, with the same settings (it is built
+    on JupyterLab's components, so the same page helpers drive it).
 
     ``state_dir`` receives the workspaces, user settings, config and runtime folders, so
     nothing from ``~/.jupyter`` (themes, old tabs) changes what the tests see, and the log.
@@ -174,6 +193,9 @@ def start_lab(
     settings folder of its own: the virtualenv's, which ``make`` writes, is not read, so two
     servers can run with different defaults (``NO_TOASTS`` leaves JupyterLab's own).
     """
+    if app not in FRONT_ENDS:
+        raise ValueError(f"app must be one of {', '.join(FRONT_ENDS)}, got {app!r}")
+    config = FRONT_ENDS[app][0]
     port, token = _free_port(), secrets.token_hex(16)
     app_settings = state_dir / "app-settings"
     app_settings.mkdir(parents=True, exist_ok=True)
@@ -185,21 +207,25 @@ def start_lab(
         "JUPYTERLAB_SETTINGS_DIR": str(state_dir / "user-settings"),
     }
     command = [
-        sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root",
+        sys.executable, "-m", app, "--no-browser", "--allow-root",
         f"--IdentityProvider.token={token}",
         "--ServerApp.ip=127.0.0.1", f"--ServerApp.port={port}", "--ServerApp.port_retries=0",
         f"--ServerApp.root_dir={root_dir}",
-        f"--LabApp.workspaces_dir={state_dir / 'workspaces'}",
-        f"--LabApp.app_settings_dir={app_settings}",
-        "--LabApp.expose_app_in_browser=True", "--LabApp.news_url=None",
-        "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+        f"--{config}.workspaces_dir={state_dir / 'workspaces'}",
+        f"--{config}.app_settings_dir={app_settings}",
+        f"--{config}.expose_app_in_browser=True",
     ]  # fmt: skip
+    if app == "jupyterlab":
+        command += [
+            "--LabApp.news_url=None",
+            "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+        ]
     log_path = state_dir / "server.log"
     with log_path.open("wb") as log:
         process = subprocess.Popen(
             command, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
         )
-    lab = LabServer(root_dir, f"http://127.0.0.1:{port}", token, process, log_path)
+    lab = LabServer(root_dir, f"http://127.0.0.1:{port}", token, process, log_path, app)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
@@ -239,8 +265,9 @@ class NotebookPage:
             self.console_errors.append(message.text)
 
     def open(self, timeout: float = 60) -> None:
-        """Load ``/lab/tree/NAME?reset`` and wait until the notebook's kernel is idle."""
-        self.page.goto(f"{self.lab.url}/lab/tree/{self.name}?token={self.lab.token}&reset")
+        """Load the notebook (``/lab/tree/NAME?reset`` in JupyterLab) and wait until its kernel
+        is idle."""
+        self.page.goto(self.lab.notebook_url(self.name))
         self.wait_for_idle(timeout)
 
     def wait_for_idle(self, timeout: float = 60) -> None:
