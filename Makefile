@@ -20,7 +20,7 @@ NOTIFICATIONS := {"@jupyterlab/apputils-extension:notification": \
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
 .DELETE_ON_ERROR:
-.PHONY: lessons app test bench format clean chromium
+.PHONY: lessons app test test-oldest bench format clean chromium
 
 # Open the lessons in JupyterLab (JupyterLab refuses root unless told --allow-root).
 lessons: $(VENV)/.stamp-lab $(OVERRIDES)
@@ -41,6 +41,44 @@ test: $(VENV)/.stamp-test $(OVERRIDES) chromium
 	else \
 		echo "nbval: notebooks/ has no .ipynb files yet, nothing to check"; \
 	fi
+	$(MAKE) --no-print-directory test-oldest
+
+# The oldest versions the package claims: pyproject.toml's lower bounds pinned exactly
+# (tools/lowest_pins.py), in a second venv with Python 3.10 where the machine has one; there
+# the engine and widget tests, then the lessons under strict nbval.
+OLDEST       := .venv-oldest
+OLDEST_BIN   := $(OLDEST)/bin
+OLDEST_TOOLS := "pytest>=8" "nbval>=0.11" "hypothesis>=6" "matplotlib>=3.7" "pillow>=10" \
+	ipykernel nbconvert "gymnasium>=1.0"
+# Python 3.10 on PATH, or one pyenv installed (its shim alone may not run it).
+PYTHON_OLDEST ?= $(firstword $(foreach p,$(shell command -v python3.10) \
+	$(wildcard $(HOME)/.pyenv/versions/3.10*/bin/python3.10), \
+	$(if $(shell $(p) -c 'import sys; print(sys.version_info[:2] == (3, 10))' 2>/dev/null \
+	| grep True),$(p))))
+NO_PYTHON_310 = printf '%s\n' "" \
+	"!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!" \
+	"!!! NO PYTHON 3.10 ON THIS MACHINE: the oldest-versions job runs on $$(python3 --version)." \
+	"!!! Python 3.10 itself is NOT tested. Install one (e.g. pyenv install 3.10) and run again." \
+	"!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!" ""
+
+test-oldest: $(OLDEST)/.stamp
+	@$(OLDEST_BIN)/python -c 'import sys, numpy, ipywidgets, ipycanvas; \
+		print("oldest versions: Python", sys.version.split()[0], "numpy", numpy.__version__, \
+		"ipywidgets", ipywidgets.__version__, "ipycanvas", ipycanvas.__version__)'
+	@$(OLDEST_BIN)/python -c 'import sys; sys.exit(sys.version_info[:2] != (3, 10))' \
+		|| $(NO_PYTHON_310)
+	$(OLDEST_BIN)/python -m pytest -p no:cacheprovider -q -m "not nbgrader" -W ignore::DeprecationWarning \
+		tests/engine tests/widget
+	$(OLDEST_BIN)/python -m pytest -p no:cacheprovider -q --nbval --nbval-current-env notebooks/
+
+$(OLDEST)/.stamp: pyproject.toml tools/lowest_pins.py | $(BIN)/python
+	rm -rf $(OLDEST)
+	@$(if $(PYTHON_OLDEST),echo "oldest versions: Python 3.10 is $(PYTHON_OLDEST)",$(NO_PYTHON_310))
+	$(or $(PYTHON_OLDEST),python3) -m venv $(OLDEST)
+	$(OLDEST_BIN)/python -m pip install -q --upgrade pip
+	$(OLDEST_BIN)/pip install -q $$($(BIN)/python tools/lowest_pins.py) $(OLDEST_TOOLS)
+	$(OLDEST_BIN)/pip install -q --no-deps -e .
+	touch $@
 
 # Run the benchmarks.
 bench: $(VENV)/.stamp-test
@@ -53,7 +91,7 @@ format: $(VENV)/.stamp-test
 
 # Remove the virtualenv, caches and test artifacts.
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis tests/browser/artifacts build dist
+	rm -rf $(VENV) $(OLDEST) .pytest_cache .ruff_cache .hypothesis tests/browser/artifacts build dist
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
 
 # The virtualenv, with an up-to-date pip.
