@@ -25,6 +25,7 @@ import numpy as np
 from ..engine.agents import METHODS
 from ..engine.simulation import Simulation
 from . import colab
+from .running import LOCK
 from .svg import render_svg
 
 __all__ = ["SVG_MIME", "Snapshot", "caption", "snapshot_svg", "titled"]
@@ -135,7 +136,8 @@ class Snapshot:
         if data is None:  # ipywidgets gives no bundle for a widget without a view
             return data
         try:
-            data[SVG_MIME] = self._snapshot()
+            with LOCK:  # a run loop or a click on another thread may be changing the engine
+                data[SVG_MIME] = self._snapshot()
         except Exception as error:  # noqa: BLE001 - the live widget must show regardless
             # A table a student's own code filled with NaN, say: the live widget still shows
             # (and says what is wrong); only the static copy is missing, and the warning says so.
