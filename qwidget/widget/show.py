@@ -19,6 +19,7 @@ each value lands on its own arrow. Any other world uses qwidget's order: UP, DOW
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from html import escape
 
 import ipywidgets as widgets
@@ -56,14 +57,32 @@ def _action_order(world: GridWorld) -> tuple[int, ...] | None:
     return actions
 
 
+def _table_of_mapping(q: Mapping, shape: tuple[int, int]) -> np.ndarray:
+    """A ``{state: four values}`` dict (a ``defaultdict`` Q, say) as a table; zeros elsewhere."""
+    table = np.zeros(shape)
+    for state, row in q.items():
+        if not (isinstance(state, (int, np.integer)) and 0 <= state < shape[0]):
+            raise ValueError(
+                f"q's keys must be states 0 to {shape[0] - 1} (y * cols + x), got {state!r}"
+            )
+        values = np.asarray(row, dtype=float)
+        if values.shape != (shape[1],):
+            raise ValueError(
+                f"q[{state}] must hold {shape[1]} numbers, one per action, got {values.shape}"
+            )
+        table[int(state)] = values
+    return table
+
+
 def table_in_qwidget_order(q, world: GridWorld) -> np.ndarray:
     """``q`` checked and with its columns in qwidget's action order (a new array).
 
     Parameters
     ----------
-    q : array_like
+    q : array_like or dict
         ``(world.n_states, 4)`` finite numbers; columns in Gymnasium's order when ``world``
-        came from Gymnasium (``world.gym_actions``), in qwidget's otherwise.
+        came from Gymnasium (``world.gym_actions``), in qwidget's otherwise. A dict maps
+        states to their four values (states it lacks are 0).
     world : GridWorld
         The grid the table belongs to.
 
@@ -72,11 +91,13 @@ def table_in_qwidget_order(q, world: GridWorld) -> np.ndarray:
     ValueError
         If ``q`` is not numeric, has another shape, or holds NaN or infinity.
     """
+    expected = (world.n_states, len(Action))
+    if isinstance(q, Mapping):
+        q = _table_of_mapping(q, expected)
     try:
         table = np.array(q, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"q must be an array of numbers, got {type(q).__name__}") from error
-    expected = (world.n_states, len(Action))
     if table.shape != expected:
         raise ValueError(
             f"q must have shape {expected} (one row per state of this {world.cols}x"
@@ -218,10 +239,11 @@ def show(
 
     Parameters
     ----------
-    q : array_like
+    q : array_like or dict
         ``(world.n_states, 4)``: one row per state (``y * cols + x``), one column per action,
         in Gymnasium's order if ``world`` came from ``GridWorld.from_gymnasium`` and in
-        qwidget's (UP, DOWN, LEFT, RIGHT) otherwise.
+        qwidget's (UP, DOWN, LEFT, RIGHT) otherwise; or a dict ``{state: four values}``
+        (a ``defaultdict`` Q table), 0 for the states it lacks.
     world : GridWorld or str
         The grid, or a preset's name.
     title : str, optional

@@ -116,7 +116,8 @@ class Snapshot:
     ``show_policy``, ``show_numbers`` and cell size); another widget overrides
     ``_snapshot()``. ``text/plain`` stays the widget's ``repr``. The picture is the grid as it
     was when the widget was displayed: a cell that trains and then shows the widget stores the
-    trained grid, and later steps change only the live view. In Google Colab the first display
+    trained grid, and later steps change only the live view. It draws the learned Q (the
+    ``"q"`` view) whatever ``view`` the widget shows. In Google Colab the first display
     also switches on Colab's custom widget manager (:mod:`~qwidget.widget.colab`).
     """
 
@@ -139,7 +140,7 @@ class Snapshot:
             with LOCK:  # a run loop or a click on another thread may be changing the engine
                 data[SVG_MIME] = self._snapshot()
         except Exception as error:  # noqa: BLE001 - the live widget must show regardless
-            # A table a student's own code filled with NaN, say: the live widget still shows
-            # (and says what is wrong); only the static copy is missing, and the warning says so.
+            # Whatever went wrong in drawing the copy, the live widget still shows; only the
+            # static copy is missing, and the warning says so.
             warnings.warn(f"no static picture of the widget: {error}", stacklevel=2)
         return (data, metadata) if metadata else data

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections import defaultdict
 
 import numpy as np
 import pytest
@@ -188,3 +189,24 @@ def test_a_broken_action_order_is_named():
     world = Broken.from_text(FROZEN)
     with pytest.raises(ValueError, match=r"gym_actions must name each of .* got \(0, 0, 1, 2\)"):
         qw.show(np.zeros((16, 4)), world)
+
+
+def test_a_dict_of_rows_is_a_table_too():
+    world = qw.GridWorld.from_text(FROZEN)
+    q = defaultdict(lambda: np.zeros(4))
+    q[5] = np.array([0.0, 0.5, 0.0, 0.0])
+    qw.show(q, world)
+    shown = painted(show.shown_view(world))
+    assert shown[5, Action.DOWN] == 0.5 and np.count_nonzero(shown) == 1
+
+
+@pytest.mark.parametrize(
+    ("q", "message"),
+    [
+        ({16: [0, 0, 0, 0]}, "keys must be states 0 to 15.*got 16"),
+        ({0: [1, 2]}, r"q\[0\] must hold 4"),
+    ],
+)
+def test_a_bad_dict_is_named(q, message):
+    with pytest.raises(ValueError, match=message):
+        qw.show(q, qw.GridWorld.from_text(FROZEN))
