@@ -27,7 +27,7 @@ import numpy as np
 
 from ..engine import presets
 from ..engine.world import Action, GridWorld
-from . import layout
+from . import layout, panels, scene
 from .canvas import GridPainter, GridView
 from .running import serialized
 from .snapshot import Snapshot, titled
@@ -157,7 +157,12 @@ class QTableView(Snapshot, widgets.VBox):
         self.painter = GridPainter(world, cell_size, target=layout.GRID_TARGET)
         self.caption = widgets.HTML()
         self.caption.add_class("qw-show-caption")
-        self.children = [self.caption, self.painter.canvas]
+        self.legend = widgets.HTML(layout=widgets.Layout(width=f"{self.painter.canvas.width}px"))
+        self.legend.add_class("qw-legend-box")
+        # The widget's own style sheet and frame, so both look alike side by side.
+        style = widgets.HTML(f"<style>{panels.CSS}</style>", layout=widgets.Layout(height="0px"))
+        self.children = [style, self.caption, self.painter.canvas, self.legend]
+        self.add_class("qw-root")
         self.add_class("qw-show")
         # The browser keeps nothing of a canvas: a reload or a second view starts blank.
         self.painter.canvas.on_client_ready(self._repaint_all)
@@ -185,8 +190,13 @@ class QTableView(Snapshot, widgets.VBox):
     def _paint(self) -> None:
         if self.comm is None:  # closed: nothing left to paint on
             return
-        view = GridView(self.world, self.q, None, policy=self.policy, numbers=self.numbers)
+        picture = scene.q_picture(self.world, self.q)
+        view = GridView(
+            self.world, self.q, None, policy=self.policy, picture=picture, numbers=self.numbers
+        )
         self.painter.paint(view)
+        self.legend.layout.width = f"{self.painter.canvas.width}px"
+        self.legend.value = _colour_key(panels.legend_html(picture.scale, picture))
         best = np.abs(self.q[self.world.open_states]).max(initial=0.0)
         order = "Gymnasium's" if _action_order(self.world) is not None else "qwidget's"
         self.caption.value = (
@@ -212,6 +222,13 @@ class QTableView(Snapshot, widgets.VBox):
 
     def __repr__(self) -> str:
         return f"QTableView(world={self.world.name or 'custom'!r}, paints={self.paints})"
+
+
+def _colour_key(legend: str) -> str:
+    """The widget's legend without its first line (agent, path, DP arrows: nothing a table
+    shows), keeping the colour scale and what the colours mean; all of it if it has no scale."""
+    start = legend.find('<div class="qw-scale">')
+    return legend if start < 0 else legend[start:]
 
 
 def shown_view(world: GridWorld) -> QTableView | None:

@@ -49,7 +49,13 @@ def test_show_displays_one_read_only_view_and_paints_the_table(capsys):
     assert view is not None and "QTableView" in capsys.readouterr().out  # it was displayed
     np.testing.assert_array_equal(painted(view), q)
     # Read-only: a canvas and a caption, no buttons, sliders or mouse handlers that edit.
-    assert [type(child).__name__ for child in view.children] == ["HTML", "MultiCanvas"]
+    assert [type(child).__name__ for child in view.children] == [
+        "HTML",  # the style sheet
+        "HTML",  # the caption
+        "MultiCanvas",
+        "HTML",  # the colour key
+    ]
+    assert "Triangles: one per action" in view.legend.value and "Agent" not in view.legend.value
     assert "read-only" in view.caption.value
     top = view.painter.canvas._canvases[-1]
     assert not top._mouse_down_callbacks.callbacks and not top._mouse_move_callbacks.callbacks
