@@ -1,9 +1,10 @@
 """qwidget: teach tabular Q-learning in Jupyter.
 
 The engine (``GridWorld``, ``QLearner``, ``Simulation``, ``value_iteration``, ``train_batch``)
-needs only numpy. ``QLearningWidget``, ``ComparisonWidget`` (several methods side by side) and
-``InvalidValue`` (the error their bad values raise) are imported on first use, so the engine
-works, and imports quickly, where no widget library is installed.
+needs only numpy. ``QLearningWidget``, ``ComparisonWidget`` (several methods side by side),
+``show`` (paint any Q table in the widget's grid) and ``InvalidValue`` (the error their bad
+values raise) are imported on first use, so the engine works, and imports quickly, where no
+widget library is installed.
 """
 
 from .engine import (
@@ -69,6 +70,7 @@ __all__ = [
     "policy_iteration",
     "predict_values",
     "presets",
+    "show",
     "train_batch",
     "value_iteration",
 ]
@@ -79,4 +81,8 @@ def __getattr__(name: str):
         from . import widget
 
         return getattr(widget, name)
+    if name == "show":  # paints a Q table in the widget's grid: needs the widget libraries
+        from .widget.show import show
+
+        return show
     raise AttributeError(f"module 'qwidget' has no attribute {name!r}")
