@@ -16,10 +16,8 @@ from qwidget.widget.snapshot import SVG_MIME
 FROZEN = "SFFF\nFHFH\nFFFH\nHFFG"
 
 
-class GymWorld(qw.GridWorld):
-    """A world as GridWorld.from_gymnasium makes it: FrozenLake's action order remembered."""
-
-    gym_actions = (Action.LEFT, Action.DOWN, Action.RIGHT, Action.UP)
+#: FrozenLake's action order, as GridWorld.from_gymnasium remembers it.
+FROZEN_LAKE_ORDER = (Action.LEFT, Action.DOWN, Action.RIGHT, Action.UP)
 
 
 @pytest.fixture(autouse=True)
@@ -97,7 +95,7 @@ def test_the_same_size_with_another_map_repaints_the_map_too():
 
 
 def test_a_gymnasium_ordered_table_lands_on_the_right_arrows():
-    world = GymWorld.from_text(FROZEN)
+    world = qw.GridWorld.from_text(FROZEN, gym_actions=FROZEN_LAKE_ORDER)
     q = np.zeros((world.n_states, 4))
     q[0, 0] = 1.0  # Gymnasium's action 0 in FrozenLake: LEFT
     q[1, 3] = -1.0  # Gymnasium's action 3: UP
@@ -189,12 +187,9 @@ def test_a_preset_name_is_a_world():
 
 
 def test_a_broken_action_order_is_named():
-    class Broken(qw.GridWorld):
-        gym_actions = (0, 0, 1, 2)
-
-    world = Broken.from_text(FROZEN)
-    with pytest.raises(ValueError, match=r"gym_actions must name each of .* got \(0, 0, 1, 2\)"):
-        qw.show(np.zeros((16, 4)), world)
+    # The world refuses it when it is made, so no table is ever painted with it.
+    with pytest.raises(ValueError, match=r"gym_actions must list each of .* got \(0, 0, 1, 2\)"):
+        qw.GridWorld.from_text(FROZEN, gym_actions=(0, 0, 1, 2))
 
 
 def test_a_dict_of_rows_is_a_table_too():
