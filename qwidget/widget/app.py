@@ -30,6 +30,7 @@ from .controls import SPEED_MAX, TOOL_NAMES, TRAIT_CONTROLS, bind, build_control
 from .dp import DynamicProgramming, Planner
 from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
+from .looks import Looks
 from .parameters import CUSTOM, Learning
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
@@ -41,7 +42,7 @@ __all__ = ["QLearningWidget"]
 METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
 
-class QLearningWidget(widgets.VBox, DynamicProgramming):
+class QLearningWidget(widgets.VBox, DynamicProgramming, Looks):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -83,6 +84,8 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     idle_after : float or None
         Seconds after which a run pauses by itself if nobody uses the widget or no view of it
         is open (10 minutes; None never pauses), so a forgotten tab does not hold a core.
+    palette, theme, presentation : str, str, bool
+        Colours, card and large type (``qwidget.widget.looks``), given as keywords.
 
     Attributes
     ----------
@@ -154,7 +157,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self._ready = self._closed = False
         super().__init__(**kwargs)
         self._generation = 0
-        self._curve_key: tuple[int, int] | None = None
+        self._curve_key: tuple | None = None
         self._custom_world: GridWorld | None = None
         self._runner = Runner(
             step=lambda: self._simulation.step(),
@@ -205,6 +208,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
             self.painter, self.curve, self._ui.box, self.errors
         )
         self.add_class("qw-root")
+        self._show_look()
         self._wire()
 
     def _wire(self) -> None:
@@ -521,26 +525,27 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         if full:
             self.painter.forget()
             self._curve_key = None
-        picture = self._picture()
+        picture, look = self._picture(), self.look
         dp_policy = self._planner.policy(sim.world) if self.show_dp_policy else None
         shown = dict(picture=picture, numbers=self.show_numbers, dp_policy=dp_policy)
         self.painter.paint(GridView.of(sim, hover, self.show_policy, **shown))
         self.panels.fit(self.painter.canvas.width)
         self.panels.show(sim, hover, picture, legend=full)
-        key = (self._generation, sim.episode)
+        key = (self._generation, sim.episode, look)
         if key != self._curve_key:
             self._curve_key = key
-            self.curve.paint(sim.episode_rewards)
+            self.curve.paint(sim.episode_rewards, look)
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""
-        return self._planner.picture(self.view, self._simulation)
+        return self._planner.picture(self.view, self._simulation, self.look)
 
     @serialized
     def close(self) -> None:
         """Stop the run loop and any training, then close the widget and its parts."""
         self._ready, self._closed = False, True
-        self._runner.close()
+        if hasattr(self, "_runner"):  # not yet if a keyword (theme="x") was refused
+            self._runner.close()
         self.running = False
         for child in layout.descendants(self):
             child.close()

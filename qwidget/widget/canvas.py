@@ -32,6 +32,7 @@ from ipycanvas import Canvas, MultiCanvas, hold_canvas
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import GridWorld
 from . import scene
+from .colours import DEFAULT, Look
 from .panels import CURVE_WINDOW, curve_geometry
 
 __all__ = ["GridPainter", "CurvePainter", "GridView", "Frame", "frame", "LAYERS", "EMOJI_FONT"]
@@ -155,6 +156,7 @@ class Frame:
 @dataclass
 class _Shown:
     world: GridWorld | None = None
+    look: Look | None = None
     options: tuple | None = None  # view, scale, policy, numbers, dp policy shown
     values: np.ndarray | None = None
     greedy: np.ndarray | None = None
@@ -208,7 +210,7 @@ class GridPainter:
                 f"cell_size must be a whole number of pixels from {low} to {high} (or None for "
                 f"the default), got {cell_size!r}"
             )
-        self.cell_size, self.target = cell_size, target
+        self.cell_size, self.target, self.scale = cell_size, target, 1.0
         self.grid = self._layout(world)
         width, height = self.grid.width + 1, self.grid.height + 1
         self.canvas = MultiCanvas(len(LAYERS), width=width, height=height)
@@ -218,7 +220,14 @@ class GridPainter:
 
     def _layout(self, world: GridWorld) -> scene.Layout:
         size = self.cell_size or scene.default_cell_size(world, self.target)
-        return scene.layout(world, size)
+        return scene.layout(world, min(CELL_SIZES[1], round(size * self.scale)))
+
+    def zoom(self, scale: float) -> None:
+        """Draw the cells ``scale`` times their size (presentation mode); a change resizes
+        the canvas, and the next paint redraws everything."""
+        if scale != self.scale:
+            self.scale = scale
+            self._shown = _Shown(size=(0, 0))  # as after a world of another size: re-layout
 
     def _fix_size(self) -> None:
         # A fixed CSS size stops the browser from scaling the canvas, so a mouse pixel is a
@@ -256,8 +265,16 @@ class GridPainter:
         greedy = picture.greedy if view.policy else None
         if greedy is picture.values:
             greedy = None  # compared with the values already
-        new_map = shown.world is not world
-        options = (picture.view, picture.scale, view.policy, view.numbers, dp_policy is not None)
+        look = picture.look
+        new_map = shown.world is not world or shown.look is not look
+        options = (
+            picture.view,
+            picture.scale,
+            view.policy,
+            view.numbers,
+            dp_policy is not None,
+            look,
+        )
         full = new_map or options != shown.options or shown.values is None
         changed = None
         if not full:
@@ -274,7 +291,7 @@ class GridPainter:
             changed = np.flatnonzero(differ)
             full = 2 * len(changed) > world.n_states  # then one clear and one batch is cheaper
 
-        cells = scene.cell_layer(world, grid) if new_map else None
+        cells = scene.cell_layer(world, grid, look) if new_map else None
         marks = scene.marks(world, grid) if new_map else ()
         values = scene.picture_layer(world, picture, grid, None if full else changed)
         top = scene.overlay(world, grid, view.agent, list(view.trail))
@@ -294,15 +311,16 @@ class GridPainter:
 
         with frame(self.canvas):
             if cells is not None:
-                self._draw_cells(cells, marks, ~world.open_states)
+                self._draw_cells(cells, marks, ~world.open_states, look)
             if full:
                 self.canvas[1].clear()
             if len(values.states):
-                self._draw_values(values, arrows, dp, labels)
-            self._draw_overlay(top, ghost, view.hover, slips)
+                self._draw_values(values, arrows, dp, labels, look)
+            self._draw_overlay(top, ghost, view.hover, slips, look)
 
         self._shown = _Shown(
             world,
+            look,
             options,
             picture.values.copy(),
             None if greedy is None else greedy.copy(),
@@ -329,12 +347,16 @@ class GridPainter:
         return corners[:, 0], corners[:, 1], self.grid.cell_size - 1
 
     def _draw_cells(
-        self, cells: scene.CellLayer, marks: Sequence[scene.Mark], closed: np.ndarray
+        self,
+        cells: scene.CellLayer,
+        marks: Sequence[scene.Mark],
+        closed: np.ndarray,
+        look: Look = DEFAULT,
     ) -> None:
         bottom, labels = self.canvas[0], self.canvas[2]
         grid = self.grid
         bottom.clear()
-        bottom.fill_style = _css(scene.GRID_LINE_RGB)
+        bottom.fill_style = _css(look.colours.grid_line)
         bottom.fill_rect(0, 0, grid.width + 1, grid.height + 1)
         # Only walls, pits and goals: the value layer's opaque squares cover every open cell.
         x, y, size = self._squares(cells.origins[closed])
@@ -358,34 +380,51 @@ class GridPainter:
         arrows: np.ndarray,
         dp: np.ndarray,
         labels: tuple[list[str], np.ndarray] | None,
+        look: Look = DEFAULT,
     ) -> None:
         layer, size = self.canvas[1], self.grid.cell_size
+        colours = look.colours
         x, y, side = self._squares(values.origins)
         # Opaque squares cover whatever this layer showed in those cells: no clear needed.
         layer.fill_styled_rects(x, y, side, side, values.heat_rgb)
         if len(values.undefined):  # no value here: hatched, under grey triangles
-            layer.stroke_style = _css(scene.UNDEFINED_HATCH_RGB)
+            layer.stroke_style = _css(colours.undefined_hatch)
             layer.line_width = max(1.0, size / 30)
             layer.stroke_line_segments(_hatching(values.undefined, size))
         layer.fill_styled_polygons(values.triangles, values.triangle_rgb)
+        if len(values.minus) and labels is None:  # printed numbers carry their own sign
+            self._draw_minus(layer, values, look)
         if len(arrows):
-            layer.fill_style = _css(scene.POLICY_RGB, 0.92)
+            layer.fill_style = _css(colours.policy, 0.92)
             layer.fill_polygons(arrows)
         if len(dp):
-            layer.fill_style = _css(scene.DP_POLICY_RGB, 0.95)
+            layer.fill_style = _css(colours.dp_policy, 0.95)
             layer.fill_polygons(dp)
         if len(values.outlined):
             # Inside the cell, so the cell's own square covers it at the next repaint.
             width = max(2.0, round(size / 22))
-            layer.stroke_style = _css(scene.OUTLINE_RGB)
+            layer.stroke_style = _css(colours.outline)
             layer.line_width = width
             inset = 1 + width / 2
             corners = values.outlined + inset
             layer.stroke_rects(corners[:, 0], corners[:, 1], size - 2 * inset + 1)
         if labels is not None:
-            self._draw_numbers(layer, *labels)
+            self._draw_numbers(layer, *labels, look=look)
 
-    def _draw_numbers(self, layer: Canvas, texts: list[str], places: np.ndarray) -> None:
+    def _draw_minus(self, layer: Canvas, values: scene.ValueLayer, look: Look) -> None:
+        """The minus bars of the negative triangles: one ``fill_rects`` for the light bars
+        and one for the dark ones, whole pixels sent as int16 (4 bytes a bar)."""
+        width, height = values.minus_size
+        corners = values.minus.astype(np.int16)
+        for light, rgb in ((True, look.colours.light_mark), (False, look.colours.dark_mark)):
+            chosen = corners[values.minus_light == light]
+            if len(chosen):
+                layer.fill_style = _css(rgb)
+                layer.fill_rects(chosen[:, 0], chosen[:, 1], width, height)
+
+    def _draw_numbers(
+        self, layer: Canvas, texts: list[str], places: np.ndarray, look: Look = DEFAULT
+    ) -> None:
         """One ``fill_text`` per number (ipycanvas has no batched text), each a few bytes:
         whole-pixel places, one font, one colour, a dark halo (the shadow) set once for all
         of them, so white digits read on cyan, magenta, yellow and dark cells alike."""
@@ -393,8 +432,8 @@ class GridPainter:
         layer.font = f"bold {grid.number_px}px {TEXT_FONT}"
         layer.text_align = "center"
         layer.text_baseline = "middle"
-        layer.fill_style = _css(scene.NUMBER_RGB)
-        layer.shadow_color = _css(scene.NUMBER_HALO_RGB, 0.95)
+        layer.fill_style = _css(look.colours.number)
+        layer.shadow_color = _css(look.colours.number_halo, 0.95)
         layer.shadow_blur = max(2.0, grid.number_px / 5)
         widths = [round(grid.number_width(action)) for action in range(4)]
         places = np.rint(places).astype(int).tolist()
@@ -409,31 +448,33 @@ class GridPainter:
         ghost: np.ndarray,
         hover: tuple[int, int] | None,
         slips: np.ndarray = _NO_POLYGONS[:, :2],
+        look: Look = DEFAULT,
     ) -> None:
         layer, size = self.canvas[3], self.grid.cell_size
+        colours = look.colours
         layer.clear()
         layer.line_cap = "round"
         layer.line_join = "round"
         if len(ghost) > 1:  # the episode that just ended, faint, until the next step
-            layer.stroke_style = _css(scene.TRAIL_RGB, 0.35)
+            layer.stroke_style = _css(colours.trail, 0.35)
             layer.line_width = max(2.0, size / 18)
             layer.stroke_lines(ghost)
         if len(top.trail) > 1:
-            layer.stroke_style = _css(scene.TRAIL_RGB, 0.85)
+            layer.stroke_style = _css(colours.trail, 0.85)
             layer.line_width = max(2.0, size / 14)
             layer.stroke_lines(top.trail)
         if len(slips):  # where the ice moved the agent (or bumped it into a wall)
-            layer.stroke_style = _css(scene.SLIP_RGB, 0.95)
+            layer.stroke_style = _css(colours.slip, 0.95)
             layer.line_width = max(3.0, size / 9)
             layer.stroke_line_segments(slips)
         if hover is not None:
             hx, hy = self.grid.origins[hover[1] * self.grid.cols + hover[0]]
-            layer.stroke_style = "rgba(255, 255, 255, 0.9)"
+            layer.stroke_style = _css(colours.hover, 0.9)
             layer.line_width = 2
             layer.stroke_rect(float(hx) + 2, float(hy) + 2, size - 3, size - 3)
         if top.agent is not None:
             ax, ay = top.agent
-            layer.fill_style = "rgba(244, 246, 251, 0.93)"
+            layer.fill_style = _css(colours.agent, 0.93)
             layer.fill_circle(ax, ay, top.radius * 0.85)
             layer.text_align = "center"
             layer.text_baseline = "middle"
@@ -461,19 +502,20 @@ class CurvePainter:
         self.canvas.add_class("qw-curve")
         self.box = (44.0, 12.0, width - 54.0, height - 34.0)
 
-    def paint(self, rewards: np.ndarray) -> None:
-        """Redraw the whole curve for ``rewards``, one per finished episode."""
+    def paint(self, rewards: np.ndarray, look: Look = DEFAULT) -> None:
+        """Redraw the whole curve for ``rewards``, one per finished episode, in ``look``."""
         curve = curve_geometry(rewards, self.box, self.window)
         c, (left, top, width, height) = self.canvas, self.box
+        colours, positive = look.colours, look.signs.triangle_positive
         with frame(c):
             c.clear()
-            c.fill_style = "#12151d"
+            c.fill_style = _css(colours.curve_background)
             c.fill_rect(0, 0, c.width, c.height)
-            c.stroke_style = "#2c3348"
+            c.stroke_style = _css(colours.curve_frame)
             c.line_width = 1
             c.stroke_rect(left - 0.5, top - 0.5, width + 1, height + 1)
             c.font = f"11px {TEXT_FONT}"
-            c.fill_style = "#9aa3b8"
+            c.fill_style = _css(colours.curve_text)
             if curve.episodes == 0:
                 c.text_align = "center"
                 c.text_baseline = "middle"
@@ -482,21 +524,21 @@ class CurvePainter:
                 )
                 return
             if curve.zero is not None:
-                c.stroke_style = "#3a4259"
+                c.stroke_style = _css(colours.curve_zero)
                 c.stroke_line(left, curve.zero, left + width, curve.zero)
             c.line_join = "round"
-            c.stroke_style = "rgba(0, 229, 255, 0.35)"
+            c.stroke_style = _css(positive, 0.35)
             c.line_width = 1
             if len(curve.raw) > 1:
                 c.stroke_lines(curve.raw)
-            c.stroke_style = "#ffd666"
+            c.stroke_style = _css(colours.curve_mean)
             c.line_width = 2
             if len(curve.mean) > 1:
                 c.stroke_lines(curve.mean)
             else:
-                c.fill_style = "#ffd666"
+                c.fill_style = _css(colours.curve_mean)
                 c.fill_circle(float(curve.mean[0, 0]), float(curve.mean[0, 1]), 2.5)
-                c.fill_style = "#9aa3b8"
+                c.fill_style = _css(colours.curve_text)
             c.text_align = "right"
             c.text_baseline = "middle"
             c.fill_text(f"{curve.high:.4g}", left - 5, top)

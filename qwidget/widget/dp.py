@@ -8,6 +8,7 @@ array of action probabilities per state, never a function.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -16,6 +17,7 @@ from ..engine.planning import as_policy, greedy_probabilities
 from ..engine.simulation import SWEEPS, Simulation, Sweep
 from ..engine.world import GridWorld
 from . import views
+from .colours import DEFAULT, Look
 from .running import entry
 from .scene import Picture
 from .traits import refusing
@@ -42,11 +44,14 @@ class Planner:
         self.optimal = OptimalCache()
         self.reset(world)
 
-    def picture(self, view: str, sim: Simulation) -> Picture:
-        """What the view ``view`` shows of ``sim`` (Q* from the cache, if it needs it)."""
+    def picture(self, view: str, sim: Simulation, look: Look = DEFAULT) -> Picture:
+        """What the view ``view`` shows of ``sim`` in ``look`` (Q* from the cache, if it
+        needs it)."""
         world, learner = sim.world, sim.learner
-        sources = views.Sources(world, learner, lambda: self.optimal(world, learner.gamma))
-        return views.picture(view, sources)
+        optimal = lambda: self.optimal(world, learner.gamma)  # noqa: E731
+        shown = views.picture(view, views.Sources(world, learner, optimal, look))
+        # The cells and the legend follow the look even in a view that does not know it.
+        return shown if shown.look is look else dataclasses.replace(shown, look=look)
 
     def reset(self, world: GridWorld) -> None:
         """π back to uniformly random on ``world``."""

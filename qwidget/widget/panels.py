@@ -24,6 +24,8 @@ from ..engine.agents import METHODS, Choice, Update
 from ..engine.simulation import AVERAGE_WINDOW, Simulation, StepRecord, Sweep
 from ..engine.world import Action, Cell, GridWorld
 from . import scene
+from .colours import CSS as PALETTE_CSS
+from .colours import DEFAULT
 
 __all__ = [
     "CSS",
@@ -60,7 +62,7 @@ BOOTSTRAP = {
 }
 
 #: The widget's style sheet (``widget.css`` beside this module), scoped to ``.qw-root``.
-CSS = (Path(__file__).with_name("widget.css")).read_text(encoding="utf-8")
+CSS = (Path(__file__).with_name("widget.css")).read_text(encoding="utf-8") + PALETTE_CSS
 
 
 def number(value: float, digits: int = 3) -> str:
@@ -415,20 +417,33 @@ def hover_html(
     return f"{head}: {values} · {verdict}"
 
 
-def _triangle_svg(rgb) -> str:
+def _triangle_svg(rgb, minus=None) -> str:
+    """A legend's triangle in ``rgb``; with ``minus`` (a colour), the bar of a negative one."""
     r, g, b = (int(v) for v in rgb)
+    bar = ""
+    if minus is not None:
+        bar = '<rect x="5" y="7" width="6" height="2" fill="rgb({},{},{})"/>'.format(*minus)
     return (
         '<svg width="16" height="12" viewBox="0 0 16 12" style="vertical-align:-1px">'
-        f'<polygon points="8,0 16,12 0,12" fill="rgb({r},{g},{b})"/></svg>'
+        f'<polygon points="8,0 16,12 0,12" fill="rgb({r},{g},{b})"/>{bar}</svg>'
     )
 
 
-def _swatches(samples, colours, counts: bool = False) -> str:
+def _swatches(samples, colours, counts: bool = False, look=None) -> str:
+    """The swatches of a scale; with ``look`` (a signed scale), negative ones carry the
+    minus bar the grid draws on them, light on dark triangles and dark on light ones."""
+
     def label(value: float) -> str:
         return f"{value:,.0f}" if counts else f"{value:+g}".replace("+0", "0")
 
+    def minus(value: float, rgb) -> tuple | None:
+        if look is None or not value < 0:
+            return None
+        light = scene._luminance(np.asarray(rgb)) < scene.MINUS_LIGHT_BELOW
+        return look.colours.light_mark if light else look.colours.dark_mark
+
     return "".join(
-        f"<div>{_triangle_svg(rgb)}<br>{label(value)}</div>"
+        f"<div>{_triangle_svg(rgb, minus(value, rgb))}<br>{label(value)}</div>"
         for value, rgb in zip(samples, colours, strict=True)
     )
 
@@ -451,25 +466,28 @@ def legend_html(scale: float, picture: scene.Picture | None = None) -> str:
         Cell.PIT: "Pit",
         Cell.GOAL: "Goal",
     }
+    look = DEFAULT if picture is None else picture.look
+    colours, signs = look.colours, look.signs
     items = []
     for kind, label in names.items():
-        r, g, b = scene.CELL_RGB[kind]
+        r, g, b = colours.cells[kind]
         glyph = scene.CELL_GLYPHS.get(kind, "")
         items.append(
             f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b})"></span>'
             f"{label} {glyph}</span>"
         )
-    r, g, b = scene.TRAIL_RGB
+    r, g, b = colours.trail
     items.append(f"<span>Agent {scene.AGENT_GLYPH}</span>")
     items.append(
         f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b});height:4px;'
         f'vertical-align:3px"></span>Path this episode</span>'
     )
-    items.append("<span>▲ white: greedy policy</span>")
-    items.append(f'<span><span style="color:rgb{scene.DP_POLICY_RGB}">▲</span> DP policy π</span>')
-    items.append(f'<span><span style="color:rgb{scene.SLIP_RGB}">━</span> a slip</span>')
+    policy = "white" if look.theme == "dark" else "black"
+    items.append(f"<span>▲ {policy}: greedy policy</span>")
+    items.append(f'<span><span style="color:rgb{colours.dp_policy}">▲</span> DP policy π</span>')
+    items.append(f'<span><span style="color:rgb{colours.slip}">━</span> a slip</span>')
     if picture is not None and picture.undefined is not None and picture.undefined.any():
-        r, g, b = scene.UNDEFINED_RGB
+        r, g, b = colours.undefined
         items.append(
             f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b})"></span>'
             "no value (infinite)</span>"
@@ -477,24 +495,29 @@ def legend_html(scale: float, picture: scene.Picture | None = None) -> str:
     head = f'<div class="qw-legend">{"".join(items)}</div>'
     if picture is not None and picture.legend is not None:
         legend = picture.legend
-        swatches = _swatches(legend.samples, legend.colours, picture.counts)
+        signed = look if picture.signed else None
+        swatches = _swatches(legend.samples, legend.colours, picture.counts, signed)
         text = f'<div class="qw-muted" style="margin-top:3px">{legend.text}</div>'
         return f'{head}<div class="qw-scale">{swatches}</div>{text}'
     samples = [-scale, -scale / 10, -1.0, -0.1, 0.0, 0.1, 1.0, scale / 10, scale]
-    colours = scene.triangle_rgb(np.array(samples), scale)
-    swatches = _swatches(samples, colours)
-    green = scene.heat_rgb(np.array(scene.CELL_RGB[Cell.EMPTY]), np.array(scale), scale)
-    red = scene.heat_rgb(np.array(scene.CELL_RGB[Cell.EMPTY]), np.array(-scale), scale)
+    triangles = scene.triangle_rgb(np.array(samples), scale, look)
+    swatches = _swatches(samples, triangles, look=look)
+    empty = np.array(colours.cells[Cell.EMPTY])
+    green = scene.heat_rgb(empty, np.array(scale), scale, look)
+    red = scene.heat_rgb(empty, np.array(-scale), scale, look)
     heat = (
         f'<span class="qw-swatch" style="background:rgb{tuple(int(v) for v in green)}"></span>'
         f'max Q &gt; 0 <span class="qw-swatch" style="background:rgb'
         f'{tuple(int(v) for v in red)};margin-left:8px"></span>max Q &lt; 0'
     )
     quantity = "Q" if picture is None else escape(picture.quantity)
+    plus, minus = signs.names
+    shine = "Brightness" if look.theme == "dark" else "Strength of colour"
     text = (
         f'<div class="qw-muted" style="margin-top:3px">Triangles: one per action, '
-        f'<span class="qw-pos">cyan {quantity} &gt; 0</span>, <span class="qw-neg">magenta '
-        f"{quantity} &lt; 0</span>, dim cyan {quantity} = 0. Brightness grows with "
+        f'<span class="qw-pos">{plus} {quantity} &gt; 0</span>, <span class="qw-neg">{minus} '
+        f"{quantity} &lt; 0</span> and marked with a bar ▬ (a minus sign), dim {plus} "
+        f"{quantity} = 0. {shine} grows with "
         f"log(1 + |{quantity}|/0.1), full at |{quantity}| = {scale:g}, so -0.1 stays visible "
         f"beside +90. Background: {heat.replace('max Q', f'max {quantity}')}.</div>"
     )

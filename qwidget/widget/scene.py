@@ -34,6 +34,7 @@ Colour scale
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..engine.world import MOVES, Action, Cell, GridWorld
+from .colours import DEFAULT, Look
 
 __all__ = [
     "CELL_RGB",
@@ -76,66 +78,71 @@ __all__ = [
     "slip_marks",
     "pixel_to_cell",
     "default_cell_size",
+    "cell_rgb",
+    "minus_marks",
+    "minus_size",
+    "signed_colours",
 ]
 
-#: Base colour of each kind of cell (RGB, 0-255).
-CELL_RGB = {
-    Cell.EMPTY: (38, 44, 58),
-    Cell.START: (40, 70, 120),
-    Cell.WALL: (120, 104, 92),
-    Cell.PIT: (14, 14, 18),
-    Cell.GOAL: (222, 178, 44),
-}
+# The colours live in qwidget.widget.colours; the names below are the default look's, kept
+# for the SVG renderer and for code written against the first release.
+_DARK = DEFAULT.colours
+#: Base colour of each kind of cell (RGB, 0-255) in the default look.
+CELL_RGB = dict(_DARK.cells)
 #: The glyph drawn on each kind of cell (empty cells have none).
 CELL_GLYPHS = {Cell.START: "🚀", Cell.WALL: "🧱", Cell.PIT: "💀", Cell.GOAL: "🏆"}
 AGENT_GLYPH = "🤖"
 
-CYAN = np.array([0, 229, 255], dtype=float)
-MAGENTA = np.array([255, 56, 200], dtype=float)
-GREEN = np.array([40, 170, 70], dtype=float)
-RED = np.array([210, 50, 50], dtype=float)
-TRIANGLE_BASE = np.array([24, 28, 38], dtype=float)
-GRID_LINE_RGB = (18, 20, 27)
-TRAIL_RGB = (255, 214, 102)
-POLICY_RGB = (255, 255, 255)
+CYAN = np.array(DEFAULT.signs.triangle_positive, dtype=float)
+MAGENTA = np.array(DEFAULT.signs.triangle_negative, dtype=float)
+GREEN = np.array(DEFAULT.signs.heat_positive, dtype=float)
+RED = np.array(DEFAULT.signs.heat_negative, dtype=float)
+TRIANGLE_BASE = np.array(_DARK.triangle_base, dtype=float)
+GRID_LINE_RGB = _DARK.grid_line
+TRAIL_RGB = _DARK.trail
+POLICY_RGB = _DARK.policy
 #: The arrows of the dynamic-programming policy (``w.dp_policy``), beside the greedy ones.
-DP_POLICY_RGB = (255, 190, 40)
+DP_POLICY_RGB = _DARK.dp_policy
 #: The moves the ice made: a slipped step's segment of the path.
-SLIP_RGB = (120, 210, 255)
+SLIP_RGB = _DARK.slip
 #: Cells and arrows whose value does not exist (Q* with γ = 1 somewhere): flat grey, hatched.
-UNDEFINED_RGB = (92, 92, 100)
-UNDEFINED_TRIANGLE_RGB = (150, 150, 160)
-UNDEFINED_HATCH_RGB = (62, 62, 70)
+UNDEFINED_RGB = _DARK.undefined
+UNDEFINED_TRIANGLE_RGB = _DARK.undefined_triangle
+UNDEFINED_HATCH_RGB = _DARK.undefined_hatch
 #: The outline of a cell whose greedy action is not optimal (the error view).
-OUTLINE_RGB = (0, 229, 255)
+OUTLINE_RGB = _DARK.outline
 #: The numbers printed on the triangles, and the halo that keeps them readable on any colour.
-NUMBER_RGB = (255, 255, 255)
-NUMBER_HALO_RGB = (0, 0, 0)
+NUMBER_RGB = _DARK.number
+NUMBER_HALO_RGB = _DARK.number_halo
 #: Sequential scales, dark (nothing) to bright (much): |Q - Q*| and the visit counts.
-ERROR_STOPS = (
-    (0.00, (24, 28, 38)),
-    (0.25, (86, 36, 110)),
-    (0.55, (196, 58, 74)),
-    (0.80, (246, 140, 40)),
-    (1.00, (255, 236, 120)),
-)
-VISITS_STOPS = (
-    (0.00, (24, 28, 38)),
-    (0.30, (36, 64, 140)),
-    (0.65, (50, 150, 215)),
-    (1.00, (214, 240, 255)),
-)
+ERROR_STOPS = _DARK.error_stops
+VISITS_STOPS = _DARK.visits_stops
 
 Q0 = 0.1  # below this magnitude the log scale is nearly linear
 FLOOR = 0.30  # brightness of the smallest non-zero value
 ZERO_BRIGHTNESS = 0.18  # "all-zero Q shows as dim cyan"
 ERROR_Q0 = 1.0  # the error scale's knee: errors below 1 are dim, 10 half way, 100 bright
 
-# CELL_RGB as an array indexed by cell kind, and the kinds that carry a glyph: painting looks
-# cells up in these instead of looping over every cell in Python (that loop cost more than
-# sending the frame).
-_PALETTE = np.array([CELL_RGB[Cell(k)] for k in range(len(Cell))], dtype=np.uint8)
+#: A negative triangle's minus bar: its width and height as fractions of the cell size.
+MINUS_WIDTH, MINUS_HEIGHT = 0.15, 1 / 26
+#: Triangles darker than this relative luminance get a light minus bar, the others a dark one.
+MINUS_LIGHT_BELOW = 0.2
+
+# The kinds that carry a glyph, and (cell_rgb) each look's cell colours as an array indexed
+# by cell kind: painting looks cells up in these instead of looping over every cell in Python
+# (that loop cost more than sending the frame).
 _GLYPH_KINDS = np.array(sorted(int(kind) for kind in CELL_GLYPHS))
+
+
+@functools.cache
+def cell_rgb(look: Look = DEFAULT) -> np.ndarray:
+    """``(len(Cell), 3)`` uint8: the colour of each kind of cell in ``look``."""
+    rgb = np.array([look.colours.cells[Cell(k)] for k in range(len(Cell))], dtype=np.uint8)
+    rgb.flags.writeable = False
+    return rgb
+
+
+_PALETTE = cell_rgb(DEFAULT)
 
 
 def colour_scale(world: GridWorld, q: np.ndarray) -> float:
@@ -178,37 +185,48 @@ def _mix(base: np.ndarray, colour: np.ndarray, amount: np.ndarray) -> np.ndarray
     return np.rint(base * (1.0 - amount) + colour * amount).astype(np.uint8)
 
 
-def triangle_rgb(values: np.ndarray, scale: float) -> np.ndarray:
-    """The triangle colour of each Q value: cyan above zero, magenta below, dim cyan at zero.
+def triangle_rgb(values: np.ndarray, scale: float, look: Look = DEFAULT) -> np.ndarray:
+    """The triangle colour of each Q value: cyan above zero, magenta below, dim cyan at zero
+    (in the default look; ``look.signs`` has the hues of the others).
 
     Returns a ``uint8`` array with one more axis (RGB) than ``values``; the legend uses it
     too, so its swatches are the colours on the grid.
     """
     values = np.asarray(values, dtype=float)
     finite = np.isfinite(values)
+    colours = look.colours
     if not finite.all():  # an infinite or missing value (Q* with γ = 1) is drawn undefined
-        rgb = triangle_rgb(np.where(finite, values, 0.0), scale)
-        return np.where(finite[..., None], rgb, np.array(UNDEFINED_TRIANGLE_RGB, np.uint8))
+        rgb = triangle_rgb(np.where(finite, values, 0.0), scale, look)
+        return np.where(finite[..., None], rgb, np.array(colours.undefined_triangle, np.uint8))
     shine = np.where(values == 0.0, ZERO_BRIGHTNESS, brightness(values, scale))
-    hue = np.where(values[..., None] < 0, MAGENTA, CYAN)
-    return _mix(TRIANGLE_BASE, hue, shine)
+    positive = np.array(look.signs.triangle_positive, dtype=float)
+    negative = np.array(look.signs.triangle_negative, dtype=float)
+    hue = np.where(values[..., None] < 0, negative, positive)
+    return _mix(np.array(colours.triangle_base, dtype=float), hue, shine)
 
 
-def heat_rgb(base_rgb: np.ndarray, best: np.ndarray, scale: float) -> np.ndarray:
-    """The heatmap colour: ``base_rgb`` tinted green for a positive best Q, red for a negative."""
+def heat_rgb(
+    base_rgb: np.ndarray, best: np.ndarray, scale: float, look: Look = DEFAULT
+) -> np.ndarray:
+    """The heatmap colour: ``base_rgb`` tinted green for a positive best Q, red for a negative
+    (in the default look; ``look.signs`` has the tints of the others)."""
     best = np.asarray(best, dtype=float)
     finite = np.isfinite(best)
     if not finite.all():
-        rgb = heat_rgb(base_rgb, np.where(finite, best, 0.0), scale)
-        return np.where(finite[..., None], rgb, np.array(UNDEFINED_RGB, np.uint8))
-    tint = np.where(best[..., None] >= 0, GREEN, RED)
+        rgb = heat_rgb(base_rgb, np.where(finite, best, 0.0), scale, look)
+        return np.where(finite[..., None], rgb, np.array(look.colours.undefined, np.uint8))
+    positive = np.array(look.signs.heat_positive, dtype=float)
+    negative = np.array(look.signs.heat_negative, dtype=float)
+    tint = np.where(best[..., None] >= 0, positive, negative)
     return _mix(np.asarray(base_rgb, dtype=float), tint, 0.65 * brightness(best, scale))
 
 
-def best_heat(base_rgb: np.ndarray, rows: np.ndarray, scale: float) -> np.ndarray:
+def best_heat(
+    base_rgb: np.ndarray, rows: np.ndarray, scale: float, look: Look = DEFAULT
+) -> np.ndarray:
     """The heatmap of value rows ``(k, 4)``: :func:`heat_rgb` of each row's best value."""
     rows = np.asarray(rows, dtype=float)
-    return heat_rgb(base_rgb, rows.max(axis=1) if len(rows) else np.zeros(0), scale)
+    return heat_rgb(base_rgb, rows.max(axis=1) if len(rows) else np.zeros(0), scale, look)
 
 
 def sequential_rgb(level: np.ndarray, stops) -> np.ndarray:
@@ -220,7 +238,7 @@ def sequential_rgb(level: np.ndarray, stops) -> np.ndarray:
     return np.rint(np.stack(channels, axis=-1)).astype(np.uint8)
 
 
-def error_rgb(errors: np.ndarray, scale: float) -> np.ndarray:
+def error_rgb(errors: np.ndarray, scale: float, look: Look = DEFAULT) -> np.ndarray:
     """The colour of each error ``Q - Q*`` by its size: dark for none, yellow at ``scale``.
 
     The scale is logarithmic (``log(1 + |e|)``), with no floor: an error that has all but
@@ -231,16 +249,19 @@ def error_rgb(errors: np.ndarray, scale: float) -> np.ndarray:
     finite = np.isfinite(errors)
     magnitude = np.abs(np.where(finite, errors, 0.0))
     level = np.log1p(magnitude / ERROR_Q0) / math.log1p(scale / ERROR_Q0)
-    rgb = sequential_rgb(level, ERROR_STOPS)
+    rgb = sequential_rgb(level, look.colours.error_stops)
     if finite.all():
         return rgb
-    return np.where(finite[..., None], rgb, np.array(UNDEFINED_TRIANGLE_RGB, np.uint8))
+    undefined = np.array(look.colours.undefined_triangle, np.uint8)
+    return np.where(finite[..., None], rgb, undefined)
 
 
-def visits_rgb(counts: np.ndarray, scale: float) -> np.ndarray:
-    """The colour of each visit count on a log scale: dark for 0, brightest at ``scale``."""
+def visits_rgb(counts: np.ndarray, scale: float, look: Look = DEFAULT) -> np.ndarray:
+    """The colour of each visit count on a log scale: dark for 0, brightest at ``scale``
+    (on the light card: light for 0, darkest at ``scale``)."""
     counts = np.asarray(counts, dtype=float)
-    return sequential_rgb(np.log1p(counts) / math.log1p(max(scale, 1.0)), VISITS_STOPS)
+    level = np.log1p(counts) / math.log1p(max(scale, 1.0))
+    return sequential_rgb(level, look.colours.visits_stops)
 
 
 @dataclass(frozen=True)
@@ -332,14 +353,15 @@ class CellLayer:
     glyphs: tuple[tuple[float, float, str], ...]  # (centre x, centre y, glyph)
 
 
-def cell_layer(world: GridWorld, grid: Layout) -> CellLayer:
-    """Every cell's square and glyph."""
+def cell_layer(world: GridWorld, grid: Layout, look: Look = DEFAULT) -> CellLayer:
+    """Every cell's square (in ``look``'s colours) and glyph."""
     kinds = world.cells.ravel()
     glyphs = tuple(
         (float(grid.centres[s, 0]), float(grid.centres[s, 1]), CELL_GLYPHS[Cell(int(kinds[s]))])
         for s in np.flatnonzero(np.isin(kinds, _GLYPH_KINDS))
     )
-    return CellLayer(origins=grid.origins, size=grid.cell_size, rgb=_PALETTE[kinds], glyphs=glyphs)
+    rgb = cell_rgb(look)[kinds]
+    return CellLayer(origins=grid.origins, size=grid.cell_size, rgb=rgb, glyphs=glyphs)
 
 
 @dataclass(frozen=True)
@@ -392,6 +414,10 @@ class Picture:
         The line under the grid (plain text); empty for none.
     legend : Legend or None
         The colour legend; None for the Q view's own.
+    signed : bool
+        ``colour`` shows the sign of the values: negative triangles get a minus bar too.
+    look : Look
+        The palette and theme the colours are in; the cells and the legend follow it.
     """
 
     view: str
@@ -407,13 +433,28 @@ class Picture:
     counts: bool = False
     note: str = ""
     legend: Legend | None = None
+    signed: bool = False
+    look: Look = DEFAULT
 
 
-def q_picture(world: GridWorld, q: np.ndarray, scale: float | None = None) -> Picture:
-    """The Q view's picture of ``q``: cyan and magenta triangles on a green and red heatmap."""
+def q_picture(
+    world: GridWorld, q: np.ndarray, scale: float | None = None, look: Look = DEFAULT
+) -> Picture:
+    """The Q view's picture of ``q``: cyan and magenta triangles on a green and red heatmap
+    (or ``look``'s colours)."""
     q = np.asarray(q, dtype=float)
     scale = colour_scale(world, q) if scale is None else scale
-    return Picture("q", q, scale, triangle_rgb, best_heat, greedy=q, quantity="Q")
+    colour, heat = signed_colours(look)
+    return Picture("q", q, scale, colour, heat, greedy=q, quantity="Q", signed=True, look=look)
+
+
+@functools.cache
+def signed_colours(look: Look = DEFAULT) -> tuple[Callable, Callable]:
+    """:func:`triangle_rgb` and :func:`best_heat` in ``look``: a signed picture's ``colour``
+    and ``heat`` (the same two objects for the same look)."""
+    if look is DEFAULT:
+        return triangle_rgb, best_heat
+    return functools.partial(triangle_rgb, look=look), functools.partial(best_heat, look=look)
 
 
 @dataclass(frozen=True)
@@ -437,6 +478,11 @@ class ValueLayer:
     outlined, undefined : numpy.ndarray
         ``(m, 2)`` top-left corners of the included cells to outline, and of those to hatch
         as having no value.
+    minus : numpy.ndarray
+        ``(k, 2)`` top-left corners of the minus bars of negative triangles (signed pictures
+        only), whole pixels, each ``minus_size`` large.
+    minus_light : numpy.ndarray
+        ``(k,)`` booleans: the bar is drawn light (its triangle is dark), else dark.
     """
 
     states: np.ndarray
@@ -448,6 +494,9 @@ class ValueLayer:
     scale: float
     outlined: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))
     undefined: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))
+    minus: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))
+    minus_light: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    minus_size: tuple[int, int] = (0, 0)
 
 
 def value_layer(
@@ -456,9 +505,42 @@ def value_layer(
     grid: Layout,
     scale: float | None = None,
     states: np.ndarray | None = None,
+    look: Look = DEFAULT,
 ) -> ValueLayer:
     """Heatmap and triangles of the Q view for ``states`` (all open cells by default)."""
-    return picture_layer(world, q_picture(world, q, scale), grid, states)
+    return picture_layer(world, q_picture(world, q, scale, look), grid, states)
+
+
+def minus_size(grid: Layout) -> tuple[int, int]:
+    """Width and height in whole pixels of a negative triangle's minus bar."""
+    size = grid.cell_size
+    return max(3, round(MINUS_WIDTH * size)), max(2, round(MINUS_HEIGHT * size))
+
+
+def _luminance(rgb: np.ndarray) -> np.ndarray:
+    """WCAG relative luminance of ``(..., 3)`` uint8 colours."""
+    c = np.asarray(rgb, dtype=float) / 255
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return linear @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def minus_marks(
+    grid: Layout, states: np.ndarray, values: np.ndarray, rgb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The minus bars of the negative values among ``values`` (``(n, 4)`` of ``states``,
+    drawn in colours ``rgb``, ``(4n, 3)``): their top-left corners, a whole ``(k, 2)``
+    float32 pixel each, at the middle of their triangles, and whether each is light.
+
+    The sign then shows without hue: a bar is a minus sign in every palette and in grey.
+    """
+    values = np.asarray(values, dtype=float)
+    negative = ((values < 0) & np.isfinite(values)).ravel()
+    if not negative.any():
+        return np.zeros((0, 2), np.float32), np.zeros(0, bool)
+    middles = grid.triangles[np.asarray(states, dtype=np.intp)].reshape(-1, 3, 2).mean(axis=1)
+    width, height = minus_size(grid)
+    corners = np.rint(middles[negative] - np.array([width, height]) / 2).astype(np.float32)
+    return corners, _luminance(rgb[negative]) < MINUS_LIGHT_BELOW
 
 
 def picture_layer(
@@ -472,7 +554,7 @@ def picture_layer(
         states = np.asarray(states, dtype=np.intp)
         states = states[open_cells[states]]
     values, scale = picture.values[states], picture.scale
-    base = _PALETTE[world.cells.ravel()[states]]
+    base = cell_rgb(picture.look)[world.cells.ravel()[states]]
     heat = base if picture.heat is None else picture.heat(base.astype(float), values, scale)
     origins = grid.origins[states]
     outlined = undefined = np.zeros((0, 2), dtype=np.float32)
@@ -480,16 +562,23 @@ def picture_layer(
         outlined = origins[picture.outlined[states]]
     if picture.undefined is not None:
         undefined = origins[picture.undefined[states]]
+    triangle_colours = picture.colour(values, scale).reshape(-1, 3)
+    minus, minus_light = np.zeros((0, 2), np.float32), np.zeros(0, bool)
+    if picture.signed:
+        minus, minus_light = minus_marks(grid, states, values, triangle_colours)
     return ValueLayer(
         states=states,
         origins=origins,
         size=grid.cell_size,
         heat_rgb=heat,
         triangles=grid.triangles[states].reshape(-1, 3, 2),
-        triangle_rgb=picture.colour(values, scale).reshape(-1, 3),
+        triangle_rgb=triangle_colours,
         scale=scale,
         outlined=outlined,
         undefined=undefined,
+        minus=minus,
+        minus_light=minus_light,
+        minus_size=minus_size(grid),
     )
 
 

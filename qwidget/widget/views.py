@@ -24,6 +24,7 @@ views draw those cells grey and say why.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -33,6 +34,7 @@ from ..engine.agents import QLearner
 from ..engine.planning import OptimalValues, optimal_actions, optimal_values
 from ..engine.world import Action, GridWorld
 from . import scene
+from .colours import DEFAULT, Look
 from .scene import Legend, Picture
 
 __all__ = ["Sources", "View", "VIEWS", "view", "picture", "OptimalCache", "error_summary"]
@@ -45,11 +47,13 @@ class Sources:
     ``optimal()`` returns Q* of ``world`` with the learner's γ (an
     :class:`~qwidget.engine.planning.OptimalValues`); views that need it call it, and the
     widget's :class:`OptimalCache` answers without recomputing while nothing changed.
+    ``look`` is the palette and theme to colour the picture in (``w.palette``, ``w.theme``).
     """
 
     world: GridWorld
     learner: QLearner
     optimal: Callable[[], OptimalValues]
+    look: Look = DEFAULT
 
 
 @dataclass(frozen=True)
@@ -136,7 +140,7 @@ def _legend(samples, colour, scale: float, text: str) -> Legend:
 @view("q", "Q (learned)")
 def q_view(sources: Sources) -> Picture:
     """Q, the learner's table."""
-    return scene.q_picture(sources.world, sources.learner.q)
+    return scene.q_picture(sources.world, sources.learner.q, look=sources.look)
 
 
 @view("q*", "Q* (optimal)")
@@ -150,17 +154,20 @@ def optimal_view(sources: Sources) -> Picture:
     )
     if undefined.any():
         note = _undefined_note(world, found)
+    colour, heat = scene.signed_colours(sources.look)
     return Picture(
         "q*",
         found.q,
         _scale(world, found.q),
-        scene.triangle_rgb,
-        scene.best_heat,
+        colour,
+        heat,
         greedy=found.q,
         quantity="Q*",
         undefined=undefined,
         optimal=optimal_actions(found.q),
         note=note,
+        signed=True,
+        look=sources.look,
     )
 
 
@@ -196,18 +203,21 @@ def error_view(sources: Sources) -> Picture:
         errors = np.where(world.open_states[:, None], q - found.q, 0.0)
     wrong, note = error_summary(world, q, found)
     scale = _scale(world, errors)
+    colour = functools.partial(scene.error_rgb, look=sources.look)
+    outline = sources.look.colours.outline
+    none, most = ("dark", "brightest") if sources.look.theme == "dark" else ("pale", "darkest")
     text = (
-        "Triangles: how far each learned Q is from Q*, in reward units, dark for exact, "
-        f"brightest at {scale:g} (log scale: 1, 10 and 100 evenly apart); the numbers are "
+        f"Triangles: how far each learned Q is from Q*, in reward units, {none} for exact, "
+        f"{most} at {scale:g} (log scale: 1, 10 and 100 evenly apart); the numbers are "
         "Q − Q*. "
-        f'<span style="color:rgb{scene.OUTLINE_RGB}">▢ Outlined</span>: cells whose greedy '
+        f'<span style="color:rgb{outline}">▢ Outlined</span>: cells whose greedy '
         "action is not optimal."
     )
     return Picture(
         "error",
         errors,
         scale,
-        scene.error_rgb,
+        colour,
         None,
         greedy=q,
         quantity="Q − Q*",
@@ -215,7 +225,8 @@ def error_view(sources: Sources) -> Picture:
         undefined=found.infinite & world.open_states,
         optimal=optimal_actions(found.q),
         note=note,
-        legend=_legend([0, 0.1, 1, scale / 10, scale], scene.error_rgb, scale, text),
+        legend=_legend([0, 0.1, 1, scale / 10, scale], colour, scale, text),
+        look=sources.look,
     )
 
 
@@ -235,19 +246,23 @@ def visits_view(sources: Sources) -> Picture:
             f"updates per state and action: {int(counts.sum()):,} in all, most {int(top):,} at "
             f"{_where(world, state, action)}; {never} of {arrows} never updated"
         )
+    dark = sources.look.theme == "dark"
     text = (
-        "Triangles: how often each action was updated in each cell (what ε explored), dark "
-        f"for never, brightest at {scale:,.0f} (log scale). Sweeps do not count."
+        "Triangles: how often each action was updated in each cell (what ε explored), "
+        f"{'dark' if dark else 'pale'} for never, {'brightest' if dark else 'darkest'} at "
+        f"{scale:,.0f} (log scale). Sweeps do not count."
     )
+    colour = functools.partial(scene.visits_rgb, look=sources.look)
     return Picture(
         "visits",
         counts,
         scale,
-        scene.visits_rgb,
+        colour,
         None,
         greedy=learner.q,
         quantity="updates",
         counts=True,
         note=note,
-        legend=_legend([0, 1, 10, scale / 10, scale], scene.visits_rgb, scale, text),
+        legend=_legend([0, 1, 10, scale / 10, scale], colour, scale, text),
+        look=sources.look,
     )
