@@ -7,8 +7,9 @@
    without a value, the numbers on demand) and, on demand, the greedy and the DP policy's
    arrows; repainted cell by cell, only where what it shows changed, unless the view, its
    colour scale, an option or the map changed;
-2. ``marks``: the cells' glyphs (emoji), above the triangles so the start's glyph shows;
-   repainted only when the map changes;
+2. ``marks``: the cells' glyphs, above the triangles so the start's glyph shows; drawn as
+   shapes (:mod:`~qwidget.widget.glyphs`), a few batched calls, so no emoji font is needed;
+   repainted only when the map or the look changes;
 3. ``overlay``: the path (the ice's moves marked), the agent and the hovered cell; repainted
    every frame.
 
@@ -31,7 +32,7 @@ from ipycanvas import Canvas, MultiCanvas, hold_canvas
 
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import GridWorld
-from . import scene
+from . import glyphs, scene
 from .colours import DEFAULT, Look
 from .panels import CURVE_WINDOW, curve_geometry
 
@@ -292,7 +293,7 @@ class GridPainter:
             full = 2 * len(changed) > world.n_states  # then one clear and one batch is cheaper
 
         cells = scene.cell_layer(world, grid, look) if new_map else None
-        marks = scene.marks(world, grid) if new_map else ()
+        marks = glyphs.cell_glyphs(world, grid.origins, grid.cell_size, look) if new_map else ()
         values = scene.picture_layer(world, picture, grid, None if full else changed)
         top = scene.overlay(world, grid, view.agent, list(view.trail))
         ghost = np.zeros((0, 2), dtype=np.float32)
@@ -349,7 +350,7 @@ class GridPainter:
     def _draw_cells(
         self,
         cells: scene.CellLayer,
-        marks: Sequence[scene.Mark],
+        marks: Sequence[glyphs.Batch],
         closed: np.ndarray,
         look: Look = DEFAULT,
     ) -> None:
@@ -361,18 +362,10 @@ class GridPainter:
         # Only walls, pits and goals: the value layer's opaque squares cover every open cell.
         x, y, size = self._squares(cells.origins[closed])
         bottom.fill_styled_rects(x, y, size, size, cells.rgb[closed])
-        # The glyphs are text, one fill_text each: there is no batched text call. That is
-        # fine because this layer is repainted only when the map changes, never per step.
+        # The glyphs are shapes, one call per kind of shape and colour (at most eight
+        # however many walls and pits), never text: the browser may have no emoji font.
         labels.clear()
-        labels.text_align = "center"
-        labels.text_baseline = "middle"
-        font = None
-        for mark in sorted(marks, key=lambda m: m.size):
-            wanted = f"{mark.size:.0f}px {EMOJI_FONT}"
-            if wanted != font:
-                labels.font = font = wanted
-            # Emoji sit a little high on the "middle" baseline; nudge them to the centre.
-            labels.fill_text(mark.glyph, mark.x, mark.y + 0.06 * mark.size)
+        _draw_batches(labels, marks)
 
     def _draw_values(
         self,
@@ -473,14 +466,28 @@ class GridPainter:
             layer.line_width = 2
             layer.stroke_rect(float(hx) + 2, float(hy) + 2, size - 3, size - 3)
         if top.agent is not None:
-            ax, ay = top.agent
-            layer.fill_style = _css(colours.agent, 0.93)
-            layer.fill_circle(ax, ay, top.radius * 0.85)
-            layer.text_align = "center"
-            layer.text_baseline = "middle"
-            glyph = 0.40 * size
-            layer.font = f"{glyph:.0f}px {EMOJI_FONT}"
-            layer.fill_text(scene.AGENT_GLYPH, ax, ay + 0.06 * glyph)
+            _draw_batches(layer, glyphs.agent_glyph(top.agent, size, look))
+
+
+def _draw_batches(layer: Canvas, batches: Sequence[glyphs.Batch]) -> None:
+    """One ipycanvas call per :class:`~qwidget.widget.glyphs.Batch` (and its style)."""
+    for batch in batches:
+        shapes = batch.shapes
+        if batch.kind in ("outlines", "segments"):
+            layer.stroke_style = _css(batch.rgb)
+            layer.line_width = batch.width
+            if batch.kind == "outlines":
+                layer.stroke_polygons(shapes)
+            else:
+                layer.stroke_line_segments(shapes)
+            continue
+        layer.fill_style = _css(batch.rgb)
+        if batch.kind == "polygons":
+            layer.fill_polygons(shapes)
+        elif batch.kind == "circles":
+            layer.fill_circles(shapes[:, 0], shapes[:, 1], shapes[:, 2])
+        else:
+            layer.fill_rects(shapes[:, 0], shapes[:, 1], shapes[:, 2], shapes[:, 3])
 
 
 def _hatching(origins: np.ndarray, size: int) -> np.ndarray:

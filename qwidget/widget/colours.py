@@ -106,6 +106,7 @@ class Theme:
     agent_eyes: RGB
     start_mark: RGB
     goal_mark: RGB
+    goal_line: RGB
     pit_mark: RGB
     wall_mortar: RGB
     background: RGB
@@ -149,7 +150,8 @@ _DARK = Theme(
     agent_face=(52, 64, 96),
     agent_eyes=(120, 230, 255),
     start_mark=(236, 240, 250),
-    goal_mark=(255, 250, 225),
+    goal_mark=(255, 252, 236),
+    goal_line=(110, 76, 0),
     pit_mark=(226, 228, 236),
     wall_mortar=(86, 72, 62),
     background=(21, 24, 33),
@@ -204,7 +206,8 @@ _LIGHT = Theme(
     agent_face=(52, 64, 96),
     agent_eyes=(120, 230, 255),
     start_mark=(30, 60, 120),
-    goal_mark=(90, 60, 0),
+    goal_mark=(255, 252, 236),
+    goal_line=(110, 76, 0),
     pit_mark=(226, 228, 236),
     wall_mortar=(86, 72, 62),
     background=(244, 246, 250),
@@ -215,7 +218,7 @@ _LIGHT = Theme(
     curve_frame=(190, 196, 210),
     curve_zero=(170, 176, 190),
     curve_text=(80, 90, 110),
-    curve_mean=(176, 100, 0),
+    curve_mean=(140, 78, 0),
     error_stops=(
         (0.00, (238, 241, 246)),
         (0.25, (250, 200, 120)),

@@ -114,7 +114,7 @@ def arrange(
     curve_title = widgets.HTML(
         '<div class="qw-h">📈 Learning curve <span class="qw-muted" style="text-transform:'
         f'none">· reward per episode <span class="qw-pos">━</span> and its '
-        f'{curve.window}-episode average <span style="color:#ffd666">━</span></span></div>'
+        f'{curve.window}-episode average <span class="qw-mean">━</span></span></div>'
     )
     curve_card = widgets.VBox([curve_title, curve.canvas])
     curve_card.add_class("qw-card")

@@ -23,7 +23,7 @@ import numpy as np
 from ..engine.agents import METHODS, Choice, Update
 from ..engine.simulation import AVERAGE_WINDOW, Simulation, StepRecord, Sweep
 from ..engine.world import Action, Cell, GridWorld
-from . import scene
+from . import glyphs, scene
 from .colours import CSS as PALETTE_CSS
 from .colours import DEFAULT
 
@@ -397,10 +397,11 @@ def hover_html(
     kind = world.cell(x, y)
     state = world.state_of(x, y)
     head = f"<b>Cell ({x},{y})</b>"
+    look = DEFAULT if picture is None else picture.look
     if kind == Cell.WALL:
-        return f"{head}: wall {scene.CELL_GLYPHS[kind]}, the agent cannot enter it."
+        return f"{head}: wall {glyphs.svg_icon(kind, look, 14)}, the agent cannot enter it."
     if world.is_terminal(state):
-        glyph = scene.CELL_GLYPHS[kind]
+        glyph = glyphs.svg_icon(kind, look, 14)
         return f"{head}: {kind.name.lower()} {glyph}, terminal: its Q stays 0."
     if picture is not None and picture.view != "q":
         return _picture_hover(head, picture, state)
@@ -469,15 +470,15 @@ def legend_html(scale: float, picture: scene.Picture | None = None) -> str:
     look = DEFAULT if picture is None else picture.look
     colours, signs = look.colours, look.signs
     items = []
+    # The glyphs as the grid draws them (shapes, no emoji font needed).
     for kind, label in names.items():
         r, g, b = colours.cells[kind]
-        glyph = scene.CELL_GLYPHS.get(kind, "")
-        items.append(
-            f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b})"></span>'
-            f"{label} {glyph}</span>"
-        )
+        icon = f'<span class="qw-swatch" style="background:rgb({r},{g},{b})"></span>'
+        if kind in glyphs.GLYPH_KINDS:
+            icon = glyphs.svg_icon(kind, look)
+        items.append(f"<span>{icon} {label}</span>")
     r, g, b = colours.trail
-    items.append(f"<span>Agent {scene.AGENT_GLYPH}</span>")
+    items.append(f"<span>{glyphs.svg_icon('agent', look)} Agent</span>")
     items.append(
         f'<span><span class="qw-swatch" style="background:rgb({r},{g},{b});height:4px;'
         f'vertical-align:3px"></span>Path this episode</span>'

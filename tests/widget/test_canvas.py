@@ -40,7 +40,7 @@ def test_first_paint_draws_every_layer_in_one_message(sent):
     assert commands[0] == "switchCanvas"
     assert commands.count("fillStyledRects") == 2  # cell colours, heatmap
     assert commands.count("fillStyledPolygons") == 1  # every triangle at once
-    assert commands.count("fillText") == len(qw.widget.scene.marks(world, painter.grid)) + 1
+    assert "fillText" not in commands  # the glyphs are shapes, no emoji font needed
 
 
 def test_nothing_changed_repaints_only_the_overlay(sent):
@@ -210,13 +210,13 @@ def test_numbers_are_one_text_each_in_one_font_with_a_halo(sent):
     open_cells = int(np.count_nonzero(world.open_states))
     assert frame.full_values and frame.values == open_cells
     commands = sent.commands()
-    assert commands.count("fillText") == 4 * open_cells + 1  # and the agent's glyph
+    assert commands.count("fillText") == 4 * open_cells  # the agent is shapes, not text
     # A step repaints one cell: its four numbers with it.
     q = q.copy()
     q[0, 3] = -0.1
     sent.clear()
     painter.paint(view(world, q, numbers=True))
-    assert sent.commands().count("fillText") == 4 + 1
+    assert sent.commands().count("fillText") == 4
 
 
 def test_a_full_frame_with_numbers_costs_about_32_bytes_more_per_number(sent):
