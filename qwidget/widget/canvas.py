@@ -470,19 +470,40 @@ class GridPainter:
 
 
 def _draw_batches(layer: Canvas, batches: Sequence[glyphs.Batch]) -> None:
-    """One ipycanvas call per :class:`~qwidget.widget.glyphs.Batch` (and its style)."""
+    """One ipycanvas call per :class:`~qwidget.widget.glyphs.Batch`; a batch of one or two
+    shapes (the agent's, a single goal's) as plain calls, which send a few bytes of JSON
+    instead of array buffers and their descriptions. A style is set only when it differs
+    from the one set just before in this frame (setting one costs more than drawing)."""
+    style: dict[str, object] = {}
+
+    def use(name: str, value: object) -> None:
+        if style.get(name) != value:
+            setattr(layer, name, value)
+            style[name] = value
+
     for batch in batches:
-        shapes = batch.shapes
+        shapes, rgb = batch.shapes, _css(batch.rgb)
         if batch.kind in ("outlines", "segments"):
-            layer.stroke_style = _css(batch.rgb)
-            layer.line_width = batch.width
+            use("stroke_style", rgb)
+            use("line_width", batch.width)
             if batch.kind == "outlines":
                 layer.stroke_polygons(shapes)
+            elif len(shapes) <= 2:
+                for (x1, y1), (x2, y2) in shapes.tolist():
+                    layer.stroke_line(x1, y1, x2, y2)
             else:
                 layer.stroke_line_segments(shapes)
             continue
-        layer.fill_style = _css(batch.rgb)
-        if batch.kind == "polygons":
+        use("fill_style", rgb)
+        if len(shapes) <= 2:
+            for shape in shapes.tolist():
+                if batch.kind == "polygons":
+                    layer.fill_polygon(shape)
+                elif batch.kind == "circles":
+                    layer.fill_circle(*shape)
+                else:
+                    layer.fill_rect(*shape)
+        elif batch.kind == "polygons":
             layer.fill_polygons(shapes)
         elif batch.kind == "circles":
             layer.fill_circles(shapes[:, 0], shapes[:, 1], shapes[:, 2])

@@ -153,22 +153,29 @@ def _rects(unit: np.ndarray, origins: np.ndarray, size: float) -> np.ndarray:
 
 
 def agent_glyph(centre: tuple[float, float], size: int, look: Look = DEFAULT):
-    """The agent at ``centre`` in a cell of ``size`` pixels: its disc and a robot head."""
+    """The agent at ``centre`` in a cell of ``size`` pixels: its disc and a robot head.
+
+    Three colours, so three style changes: the agent is painted every frame, and in
+    ipycanvas setting a style costs more than drawing a shape.
+    """
     colours = look.colours
     x, y = centre
     s = float(size)
-    head = np.array([[x - 0.17 * s, y - 0.1 * s, 0.34 * s, 0.25 * s]], dtype=np.float32)
+    face = np.array(
+        [
+            [x - 0.17 * s, y - 0.1 * s, 0.34 * s, 0.25 * s],  # the head
+            [x - 0.015 * s, y - 0.19 * s, 0.03 * s, 0.09 * s],  # the antenna
+        ],
+        dtype=np.float32,
+    )
     eyes = np.array(
         [[x - 0.08 * s, y + 0.02 * s, 0.045 * s], [x + 0.08 * s, y + 0.02 * s, 0.045 * s]],
         dtype=np.float32,
     )
-    antenna = np.array([[[x, y - 0.1 * s], [x, y - 0.19 * s]]], dtype=np.float32)
-    knob = np.array([[x, y - 0.19 * s, 0.035 * s]], dtype=np.float32)
     return (
         Batch("circles", colours.agent, np.array([[x, y, 0.255 * s]], dtype=np.float32)),
-        Batch("segments", colours.agent_face, antenna, max(1.0, s / 30)),
-        Batch("circles", colours.agent_face, knob),
-        Batch("rects", colours.agent_face, head),
+        Batch("rects", colours.agent_face, face),
+        Batch("circles", colours.agent_face, np.array([[x, y - 0.19 * s, 0.04 * s]], np.float32)),
         Batch("circles", colours.agent_eyes, eyes),
     )
 

@@ -517,11 +517,17 @@ def minus_size(grid: Layout) -> tuple[int, int]:
     return max(3, round(MINUS_WIDTH * size)), max(2, round(MINUS_HEIGHT * size))
 
 
+# sRGB channel (0-255) -> linear light, for the luminance of many colours at once.
+_CHANNEL = np.arange(256) / 255
+_LINEAR = np.where(_CHANNEL <= 0.04045, _CHANNEL / 12.92, ((_CHANNEL + 0.055) / 1.055) ** 2.4)
+_LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+#: How far from a cell's centre a triangle's middle is (the mean of its three corners).
+_MIDDLE = (0.44 + 0.12 + 0.12) / 3
+
+
 def _luminance(rgb: np.ndarray) -> np.ndarray:
     """WCAG relative luminance of ``(..., 3)`` uint8 colours."""
-    c = np.asarray(rgb, dtype=float) / 255
-    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    return linear @ np.array([0.2126, 0.7152, 0.0722])
+    return _LINEAR[np.asarray(rgb, dtype=np.uint8)] @ _LUMINANCE
 
 
 def minus_marks(
@@ -533,14 +539,16 @@ def minus_marks(
 
     The sign then shows without hue: a bar is a minus sign in every palette and in grey.
     """
-    values = np.asarray(values, dtype=float)
-    negative = ((values < 0) & np.isfinite(values)).ravel()
-    if not negative.any():
+    flat = np.asarray(values, dtype=float).ravel()
+    negative = np.flatnonzero((flat < 0) & (flat > -np.inf))
+    if not len(negative):
         return np.zeros((0, 2), np.float32), np.zeros(0, bool)
-    middles = grid.triangles[np.asarray(states, dtype=np.intp)].reshape(-1, 3, 2).mean(axis=1)
+    cells, actions = np.asarray(states, dtype=np.intp)[negative // 4], negative % 4
+    towards = np.array(MOVES, dtype=np.float32)[actions]
+    middles = grid.centres[cells] + towards * (_MIDDLE * grid.cell_size)
     width, height = minus_size(grid)
-    corners = np.rint(middles[negative] - np.array([width, height]) / 2).astype(np.float32)
-    return corners, _luminance(rgb[negative]) < MINUS_LIGHT_BELOW
+    corners = np.rint(middles - np.array([width / 2, height / 2], np.float32))
+    return corners.astype(np.float32), _luminance(rgb[negative]) < MINUS_LIGHT_BELOW
 
 
 def picture_layer(
