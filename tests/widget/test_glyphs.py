@@ -31,7 +31,8 @@ def test_the_glyphs_are_sent_as_shapes_never_as_text(sent):
     paint(world)
     commands = sent.commands()
     assert "fillText" not in commands
-    assert {"fillPolygons", "fillCircles", "strokePolygons"} <= set(commands)
+    # Three pits: their skulls in batches; the one start and goal as plain calls.
+    assert {"fillCircles", "fillRects", "strokePolygons", "fillPolygon"} <= set(commands)
 
 
 @pytest.mark.parametrize("size", [5, 11])
