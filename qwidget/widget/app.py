@@ -31,6 +31,7 @@ from .dp import DynamicProgramming, Planner
 from .driving import Driving
 from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
+from .looks import Looks
 from .parameters import CUSTOM, Learning
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
@@ -43,7 +44,7 @@ __all__ = ["QLearningWidget"]
 METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
 
-class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving):
+class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -85,6 +86,8 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving):
     idle_after : float or None
         Seconds after which a run pauses by itself if nobody uses the widget or no view of it
         is open (10 minutes; None never pauses), so a forgotten tab does not hold a core.
+    palette, theme, presentation : str, str, bool
+        Colours, card and large type (``qwidget.widget.looks``), given as keywords.
 
     Attributes
     ----------
@@ -156,7 +159,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving):
         self._ready = self._closed = False
         super().__init__(**kwargs)
         self._generation = 0
-        self._curve_key: tuple[int, int] | None = None
+        self._curve_key: tuple | None = None
         self._custom_world: GridWorld | None = None
         self._runner = Runner(
             step=lambda: self._simulation.step(),
@@ -207,6 +210,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving):
             self.painter, self.curve, self._ui.box, self.errors, self._build_driving()
         )
         self.add_class("qw-root")
+        self._show_look()
         self._wire()
 
     def _wire(self) -> None:
@@ -525,27 +529,28 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving):
         if full:
             self.painter.forget()
             self._curve_key = None
-        picture = self._picture()
+        picture, look = self._picture(), self.look
         dp_policy = self._planner.policy(sim.world) if self.show_dp_policy else None
         shown = dict(picture=picture, numbers=self.show_numbers, dp_policy=dp_policy)
         self.painter.paint(GridView.of(sim, hover, self.show_policy, **shown))
         self.panels.fit(self.painter.canvas.width)
         self.panels.show(sim, hover, picture, legend=full)
-        key = (self._generation, sim.episode)
+        key = (self._generation, sim.episode, look)
         if key != self._curve_key:
             self._curve_key = key
-            self.curve.paint(sim.episode_rewards)
+            self.curve.paint(sim.episode_rewards, look)
         self._show_driving()
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""
-        return self._planner.picture(self.view, self._simulation)
+        return self._planner.picture(self.view, self._simulation, self.look)
 
     @serialized
     def close(self) -> None:
         """Stop the run loop and any training, then close the widget and its parts."""
         self._ready, self._closed = False, True
-        self._runner.close()
+        if hasattr(self, "_runner"):  # not yet if a keyword (theme="x") was refused
+            self._runner.close()
         self.running = False
         for child in layout.descendants(self):
             child.close()
