@@ -42,9 +42,9 @@ def painted_curve(monkeypatch):
     def spy(w: qw.QLearningWidget) -> None:
         paint = w.curve.paint
 
-        def recording(rewards):
+        def recording(rewards, *look):
             painted[id(w)] = np.array(rewards, copy=True)
-            paint(rewards)
+            paint(rewards, *look)
 
         monkeypatch.setattr(w.curve, "paint", recording)
         w.render(full=True)
