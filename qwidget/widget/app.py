@@ -25,23 +25,21 @@ from ..engine.agents import METHODS
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import PIT_MODES, Cell, GridWorld
 from . import layout, panels, parameters, views
+from .authoring import Exercise, refuse_disabled
 from .canvas import CurvePainter, GridPainter, GridView
 from .controls import SPEED_MAX, TOOL_NAMES, TRAIT_CONTROLS, bind, build_controls
 from .dp import DynamicProgramming, Planner
 from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
-from .parameters import CUSTOM, Learning
+from .parameters import CUSTOM, METHOD_LABELS, Learning
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
 from .traits import Choice, Flag, Milliseconds, Seconds, UnitInterval, instance_of, refusing
 
 __all__ = ["QLearningWidget"]
 
-#: The algorithm's names as the dropdown shows them, accepted for ``method`` too.
-METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
-
-class QLearningWidget(widgets.VBox, DynamicProgramming):
+class QLearningWidget(widgets.VBox, DynamicProgramming, Exercise):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -74,7 +72,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     show_numbers : bool
         Print every triangle's value on it.
     edit_tool : str
-        What a click on a cell toggles: ``"wall"``, ``"pit"``, ``"goal"`` or ``"empty"``.
+        What a click on a cell does: ``"wall"``, ``"pit"``, ``"goal"``, ``"empty"``, ``"reward"``.
     max_steps : int, optional
         Steps before an episode is cut off; the preset's own limit (100 for the lesson
         grids) if omitted.
@@ -83,6 +81,8 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     idle_after : float or None
         Seconds after which a run pauses by itself if nobody uses the widget or no view of it
         is open (10 minutes; None never pauses), so a forgotten tab does not hold a core.
+    controls, locked, update, choose : optional
+        Controls shown and locked (``widget.authoring``); the student's rules (``student_rules``).
 
     Attributes
     ----------
@@ -149,6 +149,10 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         max_steps: int | None = None,
         cell_size: int | None = None,
         idle_after: float | None = IDLE_AFTER,
+        controls: list[str] | None = None,
+        locked: list[str] | None = None,
+        update: Callable | None = None,
+        choose: Callable | None = None,
         **kwargs,
     ) -> None:
         self._ready = self._closed = False
@@ -157,10 +161,10 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self._curve_key: tuple[int, int] | None = None
         self._custom_world: GridWorld | None = None
         self._runner = Runner(
-            step=lambda: self._simulation.step(),
-            train=lambda episodes: self._simulation.train(episodes),
+            step=lambda: self._learn_step(),  # the student's rule, if any (student_rules)
+            train=lambda episodes: self._learn_train(episodes),
             repaint=lambda: self.render(),
-            report=lambda error: self.errors.report(error),
+            report=lambda error: self._reported(error),
             on_state=self._on_runner_state,
             on_progress=lambda done, total: self._ui.show_progress(done, total),
             on_trained=self._trained,
@@ -190,6 +194,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
             self._planner = Planner(simulation.world)
             self._adopt_traits(simulation)
             self._build(cell_size)
+            self._author(controls, locked, update, choose)
         self._runner.speed = self.speed
         self._view_count = 0  # ipywidgets then counts the views the browsers show
         self._ready = True
@@ -228,7 +233,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self._mouse = GridInput(
             self.painter,
             guard=guard,
-            on_press=self._pressed,
+            on_press=self._press,  # a locked map, the Reward tool, or else _pressed
             on_hover=self.render,
             on_ready=lambda: self.render(full=True),  # a reload or a new view starts blank
         )
@@ -236,7 +241,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
 
     def _guard(self, callback: Callable) -> Callable:
         """A control or canvas callback: serialised, an interaction, errors shown."""
-        return self.errors.guard(callback, before=self._runner.touch)
+        return self.errors.guard(refuse_disabled(callback), before=self._runner.touch)
 
     # -- the traits and the engine ----------------------------------------------------------
 
@@ -259,6 +264,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
             for name, value in learning.traits().items():
                 setattr(self, name, value)
             self.slip, self.pit_mode = sim.world.slip, sim.world.pit
+            self._adopt_authoring(sim)
 
     @observe(*parameters.APPLIED, "show_policy", "view", "show_numbers", "show_dp_policy")
     @entry
@@ -399,7 +405,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     @entry
     def step(self) -> StepRecord:
         """Take one step, repaint, and return its record (what the panels show)."""
-        record = self._simulation.step()
+        record = self._learn_step()
         self.render()
         return record
 
@@ -482,7 +488,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self._runner.stop()
         start = time.perf_counter()
         with self._ui.progress_shown(episodes) as progress:
-            rewards = self._simulation.train(episodes, progress=progress)
+            rewards = self._learn_train(episodes, progress)
         self._trained(len(rewards), time.perf_counter() - start)
         return rewards
 

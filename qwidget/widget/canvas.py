@@ -276,6 +276,7 @@ class GridPainter:
 
         cells = scene.cell_layer(world, grid) if new_map else None
         marks = scene.marks(world, grid) if new_map else ()
+        tags = scene.reward_tags(world, grid) if new_map else ()
         values = scene.picture_layer(world, picture, grid, None if full else changed)
         top = scene.overlay(world, grid, view.agent, list(view.trail))
         ghost = np.zeros((0, 2), dtype=np.float32)
@@ -295,6 +296,7 @@ class GridPainter:
         with frame(self.canvas):
             if cells is not None:
                 self._draw_cells(cells, marks, ~world.open_states)
+                self._draw_reward_tags(tags)
             if full:
                 self.canvas[1].clear()
             if len(values.states):
@@ -351,6 +353,24 @@ class GridPainter:
                 labels.font = font = wanted
             # Emoji sit a little high on the "middle" baseline; nudge them to the centre.
             labels.fill_text(mark.glyph, mark.x, mark.y + 0.06 * mark.size)
+
+    def _draw_reward_tags(self, tags: Sequence[scene.RewardTag]) -> None:
+        """The cells' own rewards on the marks layer: one batched call for the tags, then
+        one ``fill_text`` each (only when the map changes, like the glyphs)."""
+        if not tags:
+            return
+        layer = self.canvas[2]
+        layer.fill_style = _css(scene.REWARD_TAG_RGB, 0.88)
+        xs, ys, ws, hs = (
+            np.array([getattr(t, k) for t in tags]) for k in ("x", "y", "width", "height")
+        )
+        layer.fill_rects(xs, ys, ws, hs)
+        layer.font = f"bold {max(8, round(tags[0].height * 0.78))}px {TEXT_FONT}"
+        layer.text_align = "center"
+        layer.text_baseline = "middle"
+        for tag in tags:
+            layer.fill_style = _css(tag.rgb)
+            layer.fill_text(tag.text, tag.x + tag.width / 2, tag.y + tag.height / 2 + 0.5)
 
     def _draw_values(
         self,

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import ipywidgets as widgets
 from traitlets import HasTraits
 
 from ..engine.agents import METHODS
 from ..engine.world import PIT_MODES
+from .reward_editing import build_cell_reward, build_reward_fields
 from .running import serialized
 from .views import VIEWS
 
@@ -32,7 +33,13 @@ __all__ = [
 ]
 
 #: The edit tools: trait value, button label, CSS class suffix.
-TOOLS = (("wall", "🧱 Wall"), ("pit", "💀 Pit"), ("goal", "🏆 Goal"), ("empty", "⬜ Empty"))
+TOOLS = (
+    ("wall", "🧱 Wall"),
+    ("pit", "💀 Pit"),
+    ("goal", "🏆 Goal"),
+    ("empty", "⬜ Empty"),
+    ("reward", "💰 Reward"),  # a cell's own reward (``reward_editing``)
+)
 TOOL_NAMES = tuple(name for name, _ in TOOLS)
 #: The widget's traits that a control shows: trait name -> field of :class:`Controls`.
 TRAIT_CONTROLS = {
@@ -127,6 +134,10 @@ class Controls:
     improve: widgets.Button
     dp_policy: widgets.Checkbox
     box: widgets.Box
+    rewards: dict[str, widgets.FloatText] = field(default_factory=dict)
+    cell_reward: widgets.FloatText | None = None
+    #: ``id()`` of the widgets an exercise locked (``authoring``): they stay disabled.
+    locked: set[int] = field(default_factory=set)
 
     def show_running(self, running: bool) -> None:
         """The Run button reads Pause while the agent runs."""
@@ -140,7 +151,7 @@ class Controls:
         self.train.description = "■ Stop" if training else "⚡ episodes"
         self.train.button_style = "danger" if training else "warning"
         for button in (self.run, self.step, self.sweep, self.evaluate, self.improve):
-            button.disabled = training
+            button.disabled = training or id(button) in self.locked
 
     def show_progress(self, done: int, total: int) -> None:
         """``done`` of ``total`` episodes trained."""
@@ -282,6 +293,9 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
     tools = {}
     for name, label in TOOLS:
         tools[name] = _button(label, f"qw-tool-{name}", f"Click cells to toggle {name}", "", "84px")
+    tools["reward"].tooltip = "Click a cell to give it its own reward (the number beside)"
+    cell_reward = build_cell_reward()
+    rewards, reward_row = build_reward_fields()
     restore = _button("↺ Map", "qw-restore", "Restore the environment's map; learning restarts")
     edit_label = widgets.HTML('<span class="qw-muted">Edit</span>')
 
@@ -291,10 +305,12 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
         '<span class="qw-muted">pits</span>', layout=widgets.Layout(margin="0 0 0 8px")
     )
     options = _row(decay, epsilon_decay, epsilon_min, slip, pits, pit_mode, gap="2px")
-    edits = _row(edit_label, *tools.values(), restore, policy, gap="5px")
+    edits = _row(edit_label, *tools.values(), cell_reward, restore, policy, gap="5px")
     training = _row(episodes, train, progress, gap="5px")
     view, numbers, sweep, evaluate, improve, dp_policy, planning = _view_controls()
-    box = widgets.VBox([header, sliders, options, planning, _row(edits, training, gap="14px")])
+    box = widgets.VBox(
+        [header, sliders, options, reward_row, planning, _row(edits, training, gap="14px")]
+    )
     box.add_class("qw-controls")
     return Controls(
         preset=dropdown,
@@ -326,6 +342,8 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
         improve=improve,
         dp_policy=dp_policy,
         box=box,
+        rewards=rewards,
+        cell_reward=cell_reward,
     )
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import ipywidgets as widgets
 
 from ..engine.simulation import Simulation
-from . import panels, scene
+from . import panels, scene, student_rules
 from .canvas import CurvePainter, GridPainter
 from .scene import Picture
 
@@ -69,8 +69,9 @@ class Panels:
         self.formula.value = panels.formula_html(sim.learner.method)
         self.stats.value = panels.stats_html(sim)
         self.choice.value = panels.choice_html(sim.last, world)
-        self.update.value = panels.update_html(sim.last, world)
-        self.log.value = panels.log_html(sim.log, world=world)
+        # With a student's rule, both also compare the student's Q with the rule's.
+        self.update.value = student_rules.update_html(sim, world)
+        self.log.value = student_rules.log_html(sim, world)
         self.hover.value = panels.hover_html(world, sim.learner.q, hover, picture)
         self.note.value = panels.note_html(picture)
 

@@ -326,6 +326,8 @@ def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
         f"{ARROWS[Action(record.action)]} {_cell(record.next_position)}  "
         f"R {_reward(record.reward):>4}  {how}  Q={number(record.update.new_q)}{end}"
     )
+    if getattr(record.update, "differs", False):  # a student's update (student_rules)
+        line += "  ≠ rule"
     return line
 
 
@@ -395,6 +397,8 @@ def hover_html(
     kind = world.cell(x, y)
     state = world.state_of(x, y)
     head = f"<b>Cell ({x},{y})</b>"
+    if (x, y) in world.cell_rewards:  # the tag on the cell, in words
+        head += f" (entering it pays {world.cell_rewards[(x, y)]:+g}, its own reward)"
     if kind == Cell.WALL:
         return f"{head}: wall {scene.CELL_GLYPHS[kind]}, the agent cannot enter it."
     if world.is_terminal(state):

@@ -11,12 +11,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 
 from ..engine import presets
-from ..engine.agents import QLearner
+from ..engine.agents import METHODS, QLearner
 from ..engine.simulation import Simulation
 from ..engine.world import GridWorld
 
 __all__ = [
     "CUSTOM",
+    "METHOD_LABELS",
     "Learning",
     "apply",
     "preset_names",
@@ -28,6 +29,8 @@ __all__ = [
 
 #: The preset name of a world that is no unedited preset.
 CUSTOM = "Custom"
+#: The algorithm's names as the dropdown shows them, accepted for ``method`` too.
+METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
 
 @dataclass(frozen=True)

@@ -111,6 +111,10 @@ OUTLINE_RGB = (0, 229, 255)
 #: The numbers printed on the triangles, and the halo that keeps them readable on any colour.
 NUMBER_RGB = (255, 255, 255)
 NUMBER_HALO_RGB = (0, 0, 0)
+#: A cell's own reward (``world.cell_rewards``): its number, in these colours by sign, on a
+#: dark tag in the cell's bottom-right corner.
+REWARD_TAG_RGB = (14, 16, 22)
+REWARD_TEXT_RGB = {1: (120, 235, 140), -1: (255, 128, 140), 0: (230, 230, 235)}
 #: Sequential scales, dark (nothing) to bright (much): |Q - Q*| and the visit counts.
 ERROR_STOPS = (
     (0.00, (24, 28, 38)),
@@ -663,6 +667,42 @@ def marks(world: GridWorld, grid: Layout) -> tuple[Mark, ...]:
             out.append(
                 Mark(float(x) + size / 2, float(y) + size / 2, 0.5 * size, CELL_GLYPHS[kind])
             )
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class RewardTag:
+    """A cell's own reward, as drawn: the tag's corner and size, the text, its colour."""
+
+    x: float
+    y: float
+    width: float
+    height: float
+    text: str
+    rgb: tuple[int, int, int]
+
+
+def reward_tags(world: GridWorld, grid: Layout) -> tuple[RewardTag, ...]:
+    """One tag per cell with a reward of its own (``+10``), in its bottom-right corner: the
+    colour of the cell's kind no longer says what entering it pays, so the number does."""
+    size = grid.cell_size
+    height = max(9.0, 0.26 * size)
+    out = []
+    for (x, y), reward in world.cell_rewards.items():
+        text = short_number(reward) if reward <= 0 else "+" + short_number(reward, 3)
+        width = min(size - 4.0, 0.2 * size + 0.55 * height * len(text))
+        ox, oy = grid.origins[world.state_of(x, y)]
+        sign = int(np.sign(reward))
+        out.append(
+            RewardTag(
+                float(ox) + size - width - 2,
+                float(oy) + size - height - 2,
+                width,
+                height,
+                text,
+                REWARD_TEXT_RGB[sign],
+            )
+        )
     return tuple(out)
 
 

@@ -17,15 +17,17 @@ import contextlib
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
 
-from traitlets import Bool, Float, Int, TraitError, Unicode
+from traitlets import Bool, Float, Instance, Int, TraitError, Unicode
 
 from ..engine import checks
+from ..engine.world import Rewards
 
 __all__ = [
     "Choice",
     "Flag",
     "InvalidValue",
     "Milliseconds",
+    "RewardRules",
     "Seconds",
     "UnitInterval",
     "instance_of",
@@ -147,3 +149,29 @@ class Flag(Bool):
 
     def error(self, obj, value, error=None, info=None):
         raise InvalidValue(f"{self.name} must be True or False, got {value!r}")
+
+
+class RewardRules(Instance):
+    """A :class:`~qwidget.engine.world.Rewards`; a dict of its fields is made into one.
+
+    ``Rewards`` checks every number itself (finite, not too large), so NaN, inf and text are
+    refused with its message, naming the field and the value.
+    """
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(Rewards, args=(), **kwargs)
+
+    def validate(self, obj, value) -> Rewards:
+        if isinstance(value, Rewards):
+            return value
+        if isinstance(value, Mapping):
+            with refusing():
+                unknown = sorted(set(value) - set(Rewards.__dataclass_fields__), key=str)
+                if unknown:
+                    allowed = ", ".join(Rewards.__dataclass_fields__)
+                    raise ValueError(f"unknown rewards {unknown}; allowed: {allowed}")
+                return Rewards(**value)
+        raise InvalidValue(
+            f"{self.name} must be a qwidget.Rewards (e.g. qw.Rewards(step=-1, goal=10)) or a "
+            f"dict of its fields, got {value!r}"
+        )

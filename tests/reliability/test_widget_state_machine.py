@@ -150,6 +150,9 @@ class WidgetMachine(RuleBasedStateMachine):
         self.act(lambda: click_cell(w, x, y))
         if before is None:
             assert w.world is world  # a click beside the grid changes nothing
+        elif tool == "reward":  # the cell's own reward changed, not its kind (not for a wall)
+            assert (w.world.cells == world.cells).all()
+            assert (w.world is world) == (before == Cell.WALL)
         elif w.world is not world:  # the click toggled the cell
             wanted = Cell.EMPTY if before == Cell.parse(tool) else Cell.parse(tool)
             assert w.world.cell(x, y) == wanted

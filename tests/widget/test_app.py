@@ -258,7 +258,7 @@ def test_edit_tool_buttons(widget):
     press(widget._ui.tools["goal"])
     assert widget.edit_tool == "goal"
     styles = {name: b.button_style for name, b in widget._ui.tools.items()}
-    assert styles == {"wall": "", "pit": "", "goal": "primary", "empty": ""}
+    assert styles == {"wall": "", "pit": "", "goal": "primary", "empty": "", "reward": ""}
     assert "qw-tool-goal" in widget._ui.tools["goal"]._dom_classes
 
 
