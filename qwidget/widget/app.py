@@ -25,7 +25,7 @@ from ..engine.agents import METHODS
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import PIT_MODES, Cell, GridWorld
 from . import layout, panels, parameters, views
-from .authoring import Exercise, refuse_disabled
+from .authoring import Exercise, screen_action
 from .canvas import CurvePainter, GridPainter, GridView
 from .controls import SPEED_MAX, TOOL_NAMES, TRAIT_CONTROLS, bind, build_controls
 from .dp import DynamicProgramming, Planner
@@ -241,7 +241,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming, Exercise):
 
     def _guard(self, callback: Callable) -> Callable:
         """A control or canvas callback: serialised, an interaction, errors shown."""
-        return self.errors.guard(refuse_disabled(callback), before=self._runner.touch)
+        return self.errors.guard(screen_action(callback), before=self._runner.touch)
 
     # -- the traits and the engine ----------------------------------------------------------
 

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import ipywidgets as widgets
 
 from ..engine.simulation import Simulation
+from ..engine.student import StudentCodeError
 from .controls import TRAIT_CONTROLS, Controls
 from .reward_editing import RewardEditing
 from .running import LOCK
@@ -45,7 +46,7 @@ __all__ = [
     "ExerciseControls",
     "PARAMETER_CONTROLS",
     "arrange",
-    "refuse_disabled",
+    "screen_action",
 ]
 
 #: Parameter controls: the trait's name -> the fields of ``Controls`` that show it.
@@ -181,8 +182,10 @@ def arrange(ui: Controls, controls: ControlSet) -> None:
     _tidy(ui.box, labels)
 
 
-def refuse_disabled(callback: Callable) -> Callable:
-    """``callback``, ignoring a click on a disabled button (locked, or waiting for a training).
+def screen_action(callback: Callable) -> Callable:
+    """``callback`` as a click or a typed value runs it: a click on a disabled button
+    (locked, or waiting for a training) does nothing, and a failure of the student's code is
+    left to the Q-update panel, which shows it (``student_rules``), not to the error area.
 
     The browser sends no click from a disabled button; this also refuses one that arrives
     anyway (a message sent before the button was locked, a front end of another kind).
@@ -192,7 +195,10 @@ def refuse_disabled(callback: Callable) -> Callable:
     def checked(*args, **kwargs):
         if args and isinstance(args[0], widgets.Button) and args[0].disabled:
             return None
-        return callback(*args, **kwargs)
+        try:
+            return callback(*args, **kwargs)
+        except StudentCodeError:
+            return None
 
     return checked
 

@@ -97,7 +97,8 @@ def cell_reward_message(world: GridWorld, x: int, y: int) -> str:
     pays = f"{world.cell_reward(x, y):+g}"
     if (x, y) in world.cell_rewards:
         return f"({x},{y}) now pays {pays} on entering (its own reward); Q is kept."
-    return f"({x},{y}) pays what a {kind} cell pays again ({pays}); Q is kept."
+    article = "an" if kind[0] in "aeiou" else "a"
+    return f"({x},{y}) pays what {article} {kind} cell pays again ({pays}); Q is kept."
 
 
 class RewardEditing(HasTraits):

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import weakref
 from dataclasses import dataclass, fields, replace
 from html import escape
 
@@ -51,6 +52,9 @@ __all__ = [
 
 #: The ε-greedy's parameters (``choose=``).
 CHOOSE_SIGNATURE = ("q_row", "epsilon", "rng")
+#: What the Q-update panel says about a learner the student's functions cannot drive as they
+#: are (a method without a student version, an update of another signature).
+_NOTES: weakref.WeakKeyDictionary[QLearner, str] = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -201,6 +205,11 @@ def update_html(sim: Simulation, world: GridWorld | None = None) -> str:
     problem = getattr(learner, "problem", None)
     if problem is not None:  # no step to show: it was undone
         return f'<div class="qw-h">🧮 Q-update calculation</div>{_problem_html(problem)}'
+    note = _NOTES.get(learner)
+    if note is not None:
+        return panels.update_html(record, world) + (
+            f'<div class="qw-student qw-student-differs">⚠ {escape(note)}</div>'
+        )
 
     update = getattr(record, "update", None)
     if not isinstance(update, StudentUpdate):
@@ -281,19 +290,20 @@ class StudentHooks:
     def _use_rules(self, sim: Simulation) -> None:
         """Make ``sim`` learn with the student's functions (a new simulation, a new method)."""
         update, choose = self._student_update, self._student_choose
-        sim.learner = with_rules(sim.learner, update, choose)
-        if (update or choose) and not isinstance(sim.learner, StudentLearner):
+        learner = sim.learner = with_rules(sim.learner, update, choose)
+        if (update or choose) and not isinstance(learner, StudentLearner):
             allowed = ", ".join(METHODS[name] for name in UPDATE_SIGNATURES)
-            self.panels.say(
-                f"{METHODS[sim.learner.method]} has no student version: the built-in rule "
-                f"learns. Your functions work with {allowed}.",
-                warn=True,
+            _NOTES[learner] = (
+                f"{METHODS[learner.method]} has no student version: the built-in rule learns. "
+                f"Your functions work with {allowed}."
             )
         elif update is not None:
             try:
-                check_function("update", update, sim.learner.method)
+                check_function("update", update, learner.method)
             except ValueError as error:
-                self.panels.say(f"Careful: {error}.", warn=True)
+                _NOTES[learner] = (
+                    f"Careful: {error}. Assign w.update = your {learner.method} update."
+                )
 
     def _learn_step(self) -> StepRecord:
         return self._guarded_rules(lambda: safe_step(self._simulation))
