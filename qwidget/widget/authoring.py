@@ -236,6 +236,9 @@ class ExerciseControls:
         with LOCK:
             self._exercise = chosen
             arrange(self._ui, chosen)
+            locked_map = not chosen.allows("edit_tool")
+            self.panels.hint = "In this exercise the map cannot be edited." if locked_map else None
+            self.panels.say("")
 
     def _allows(self, name: str) -> bool:
         """Whether the person at the screen may use the control ``name``."""

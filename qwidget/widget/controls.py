@@ -294,6 +294,7 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
     for name, label in TOOLS:
         tools[name] = _button(label, f"qw-tool-{name}", f"Click cells to toggle {name}", "", "84px")
     tools["reward"].tooltip = "Click a cell to give it its own reward (the number beside)"
+    tools["reward"].layout.width = "100px"
     cell_reward = build_cell_reward()
     rewards, reward_row = build_reward_fields()
     restore = _button("↺ Map", "qw-restore", "Restore the environment's map; learning restarts")

@@ -41,10 +41,12 @@ class Panels:
     log: widgets.HTML
     left: widgets.VBox
     _legend: tuple | None = None  # what the legend shows: view, scale, undefined cells
+    #: What the status line says when there is nothing to say (None: how to edit the map).
+    hint: str | None = None
 
     def say(self, message: str, warn: bool = False) -> None:
         """Show ``message`` on the status line (highlighted with ``warn``)."""
-        self.status.value = panels.status_html(message, warn)
+        self.status.value = panels.status_html(message, warn, self.hint)
 
     def show(
         self,

@@ -515,8 +515,11 @@ def formula_html(method: str) -> str:
     )
 
 
-def status_html(message: str = "", warn: bool = False) -> str:
-    """The status line under the controls."""
+def status_html(message: str = "", warn: bool = False, hint: str | None = None) -> str:
+    """The status line under the controls; with no message, ``hint`` (an exercise's) or how to
+    edit the map."""
+    if not message and hint:
+        return f'<span class="qw-muted">{escape(hint)}</span>'
     if not message:
         return (
             '<span class="qw-muted">Click cells to edit them with the chosen tool; the start '

@@ -25,6 +25,7 @@ __all__ = [
     "build_cell_reward",
     "build_reward_fields",
     "cell_reward_message",
+    "rewards_text",
     "with_cell_reward",
 ]
 
@@ -75,6 +76,12 @@ def build_cell_reward() -> widgets.FloatText:
     return field
 
 
+def rewards_text(rewards: Rewards) -> str:
+    """``Rewards now: step -1, wall -5, pit -100, goal 10`` (and the noise, if any)."""
+    paid = ", ".join(f"{name} {value:g}" for name, value in rewards.as_dict().items())
+    return f"Rewards now: {paid}"
+
+
 def with_cell_reward(world: GridWorld, x: int, y: int, reward: float | None) -> GridWorld:
     """``world`` with cell (x, y)'s own reward set to ``reward`` (None: removed).
 
@@ -121,7 +128,7 @@ class RewardEditing(HasTraits):
                 self._showing_rewards = False
         if getattr(self, "_ready", False) and self._simulation.world.rewards != change["new"]:
             self._simulation.set_world(self._simulation.world.replace(rewards=change["new"]))
-            self.panels.say(f"New rewards {change['new']!r}: Q is kept, the agent relearns.")
+            self.panels.say(f"{rewards_text(change['new'])}: Q is kept, the agent relearns.")
             self.render()
 
     def _wire_rewards(self, guard) -> None:
@@ -144,7 +151,8 @@ class RewardEditing(HasTraits):
                 change["owner"].value = change["old"]
             finally:
                 self._showing_rewards = False
-            self.panels.say(f"Refused: {error}; the rewards stay {self.rewards!r}.", warn=True)
+            kept = rewards_text(self.rewards).replace("Rewards now: ", "")
+            self.panels.say(f"Refused: {error}; the rewards stay {kept}.", warn=True)
 
     @entry
     def set_cell_reward(self, x: int, y: int, reward: float | None) -> float:

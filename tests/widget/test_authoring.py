@@ -96,6 +96,7 @@ def test_training_does_not_unlock_a_locked_button(widget):
 @pytest.mark.parametrize("exercise", [{"locked": ["tool"]}, {"controls": ["run", "step"]}])
 def test_a_locked_or_hidden_map_refuses_clicks_but_not_python(exercise):
     w = qw.QLearningWidget(preset="Simple", seed=0, **exercise)
+    assert text(w.panels.status.value) == "In this exercise the map cannot be edited."
     world = w.world
     click(w, 2, 1)
     assert w.world is world
@@ -161,7 +162,10 @@ def test_new_rewards_keep_q_and_change_q_star(widget):
     after = widget._picture().values
     assert not np.allclose(before, after)  # Q* of the new rules, not the old cache
     assert widget._ui.rewards["goal"].value == 10.0
-    assert "relearns" in text(widget.panels.status.value)
+    status = text(widget.panels.status.value)
+    assert (
+        status == "Rewards now: step -1, wall -5, pit -100, goal 10: Q is kept, the agent relearns."
+    )
     widget.step()
     assert widget.simulation.last.reward in (-1.0, -5.0, -100.0, 10.0)
 
