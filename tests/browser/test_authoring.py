@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 
+import numpy as np
 from PIL import Image
 
 from qwidget.engine.world import Cell
@@ -82,7 +83,7 @@ def _tag_pixels(canvas, size: int, x: int, y: int) -> list[tuple[int, int, int]]
     image = Image.open(io.BytesIO(canvas.screenshot())).convert("RGB")
     box = (int((x + 0.55) * size), int((y + 0.72) * size), int((x + 1) * size) - 2,
            int((y + 1) * size) - 2)  # fmt: skip
-    return list(image.crop(box).getdata())
+    return [tuple(int(v) for v in p) for p in np.asarray(image.crop(box)).reshape(-1, 3)]
 
 
 def test_the_reward_tool_changes_a_cells_reward_and_its_colour(notebook):
