@@ -139,47 +139,70 @@ def _fields_of(ui: Controls, names: Iterable[str]) -> list[widgets.Widget]:
     return [widget for widget in found if widget is not None]
 
 
-def _tidy(box: widgets.Widget, labels: set[int]) -> bool:
-    """Hide the rows left without a control, and the labels (``labels``: "Edit", "pits")
-    whose controls are all hidden; whether anything in ``box`` still shows."""
-    children = getattr(box, "children", None)
-    if children is None:
-        return box.layout.display != "none"
-    showing = [_tidy(child, labels) for child in children]
-    # A label names the controls after it, up to the next label.
-    for i, child in enumerate(children):
-        if id(child) in labels:
-            after = []
-            for later, shows in zip(children[i + 1 :], showing[i + 1 :], strict=True):
-                if id(later) in labels:
-                    break
-                after.append(shows)
-            child.layout.display = None if any(after) else "none"
-            showing[i] = any(after)
-    box.layout.display = None if any(showing) else "none"
-    return any(showing)
+def _emptied(box: widgets.Widget, hidden: set[int], labels: set[int]) -> set[int]:
+    """The rows left without a control and the labels ("Edit", "pits") whose controls are
+    all hidden, when the leaves ``hidden`` are: those to hide as well."""
+    out: set[int] = set()
+
+    def shows(widget) -> bool:
+        children = getattr(widget, "children", None)
+        if children is None:
+            return id(widget) not in hidden and widget.layout.display != "none"
+        showing = [shows(child) for child in children]
+        # A label names the controls after it, up to the next label.
+        for i, child in enumerate(children):
+            if id(child) in labels:
+                after = []
+                for later, visible in zip(children[i + 1 :], showing[i + 1 :], strict=True):
+                    if id(later) in labels:
+                        break
+                    after.append(visible)
+                showing[i] = any(after)
+                if not showing[i]:
+                    out.add(id(child))
+        if not any(showing):
+            out.add(id(widget))
+        return any(showing)
+
+    shows(box)
+    return out
 
 
 def arrange(ui: Controls, controls: ControlSet) -> None:
-    """Show, hide, lock and unlock ``ui``'s widgets as ``controls`` says."""
+    """Show, hide, lock and unlock ``ui``'s widgets as ``controls`` says.
+
+    Only what an exercise changes is touched: a widget hidden or disabled for another reason
+    (a training under way, nothing to undo) stays as it is.
+    """
     every = _leaves(ui.box)
     named = set(map(id, _fields_of(ui, CONTROL_NAMES)))
     # Labels are the HTML leaves that stand for no control; every other leaf is a control.
     labels = {id(w) for w in every if isinstance(w, widgets.HTML) and id(w) not in named}
     shown = set(map(id, every if controls.shown is None else _fields_of(ui, controls.shown)))
+    hidden = {id(w) for w in every if id(w) not in labels and id(w) not in shown}
+    hidden |= _emptied(ui.box, hidden, labels)
+    for widget in (ui.box, *_boxes(ui.box), *every):
+        if id(widget) in hidden:
+            widget.layout.display = "none"
+        elif id(widget) in ui.hidden:
+            widget.layout.display = None
+    ui.hidden = hidden
+    before, ui.locked = ui.locked, {id(widget) for widget in _fields_of(ui, controls.locked)}
     for widget in every:
-        if id(widget) not in labels:
-            widget.layout.display = None if id(widget) in shown else "none"
-    locked = _fields_of(ui, controls.locked)
-    ui.locked = {id(widget) for widget in locked}
-    for widget in every:
-        if hasattr(widget, "disabled") and widget not in (ui.progress,):
-            widget.disabled = id(widget) in ui.locked
+        if hasattr(widget, "disabled") and id(widget) in ui.locked:
+            widget.disabled = True
+        elif hasattr(widget, "disabled") and id(widget) in before:
+            widget.disabled = ui.training and widget in ui.waiting_for_training
         if id(widget) in ui.locked:
             widget.add_class("qw-locked")
-        else:
+        elif id(widget) in before:
             widget.remove_class("qw-locked")
-    _tidy(ui.box, labels)
+
+
+def _boxes(box: widgets.Widget) -> list[widgets.Widget]:
+    """The boxes inside ``box``."""
+    inner = [child for child in getattr(box, "children", ()) if hasattr(child, "children")]
+    return [found for child in inner for found in (child, *_boxes(child))]
 
 
 def screen_action(callback: Callable) -> Callable:

@@ -138,6 +138,9 @@ class Controls:
     cell_reward: widgets.FloatText | None = None
     #: ``id()`` of the widgets an exercise locked (``authoring``): they stay disabled.
     locked: set[int] = field(default_factory=set)
+    #: ``id()`` of the widgets and rows an exercise hid (``authoring``).
+    hidden: set[int] = field(default_factory=set)
+    training: bool = False
 
     def show_running(self, running: bool) -> None:
         """The Run button reads Pause while the agent runs."""
@@ -147,11 +150,17 @@ class Controls:
     def show_training(self, training: bool) -> None:
         """While Train N runs in the background: its button reads Stop, the progress bar shows,
         and Run, Step and the sweeps wait."""
+        self.training = training
         self.progress.layout.visibility = "visible" if training else "hidden"
         self.train.description = "■ Stop" if training else "⚡ episodes"
         self.train.button_style = "danger" if training else "warning"
-        for button in (self.run, self.step, self.sweep, self.evaluate, self.improve):
+        for button in self.waiting_for_training:
             button.disabled = training or id(button) in self.locked
+
+    @property
+    def waiting_for_training(self) -> tuple[widgets.Button, ...]:
+        """The buttons disabled while Train N runs."""
+        return (self.run, self.step, self.sweep, self.evaluate, self.improve)
 
     def show_progress(self, done: int, total: int) -> None:
         """``done`` of ``total`` episodes trained."""

@@ -70,8 +70,8 @@ class Panels:
             self.legend.value = panels.legend_html(picture.scale, picture)
         self.formula.value = panels.formula_html(sim.learner.method)
         self.stats.value = panels.stats_html(sim)
-        self.choice.value = panels.choice_html(sim.last, world)
-        # With a student's rule, both also compare the student's Q with the rule's.
+        self.choice.value = student_rules.choice_html(sim, world)
+        # With a student's rule, these also show the student's choice and new Q.
         self.update.value = student_rules.update_html(sim, world)
         self.log.value = student_rules.log_html(sim, world)
         self.hover.value = panels.hover_html(world, sim.learner.q, hover, picture)

@@ -33,7 +33,7 @@ import numpy as np
 from ..engine.agents import METHODS, QLearner, Update
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.student import UPDATE_SIGNATURES, StudentCodeError, StudentLearner, close
-from ..engine.world import GridWorld
+from ..engine.world import Action, GridWorld
 from . import panels
 from .running import LOCK
 from .traits import refusing
@@ -43,6 +43,7 @@ __all__ = [
     "StudentUpdate",
     "WatchedLearner",
     "check_function",
+    "choice_html",
     "log_html",
     "safe_step",
     "safe_train",
@@ -231,6 +232,36 @@ def update_html(sim: Simulation, world: GridWorld | None = None) -> str:
         f'{panels.number(update.new_q)}</b> · the rule\'s: <span class="qw-num">'
         f"{panels.number(update.rule_q)}</span> → {verdict}</div>"
     )
+
+
+def choice_html(sim: Simulation, world: GridWorld | None = None) -> str:
+    """The action panel; a choice of the student's ε-greedy, which makes no roll the widget
+    sees, says which action it chose and whether that is a best one."""
+    record, learner = sim.last, sim.learner
+    choice = getattr(record, "choice", None)
+    chosen_by_student = (
+        isinstance(learner, StudentLearner)
+        and learner.student_choose is not None
+        and choice is not None
+        and math.isnan(choice.roll)
+        and not getattr(choice, "manual", False)
+    )
+    if not chosen_by_student:
+        return panels.choice_html(record, world)
+    x, y = record.position
+    name = f"{Action(choice.action).name} {panels.ARROWS[Action(choice.action)]}"
+    best = ", ".join(Action(a).name for a in choice.greedy)
+    verdict = "not a best action" if choice.explored else "a best action"
+    lines = [
+        f'In s = ({x},{y}) your ε-greedy (ε = <span class="qw-num">{choice.epsilon:.3f}</span>)'
+        f" chose <b>{name}</b>: {verdict} (best: {best}).",
+        panels._q_row(choice.q_values, choice.greedy, choice.action),
+    ]
+    slipped = panels.slip_text(record, world)
+    if slipped:
+        lines.append(f'<span class="qw-slip">🧊 Ice: {escape(slipped)}</span>')
+    body = "".join(f"<div>{line}</div>" for line in lines)
+    return f'<div class="qw-h">🎲 Action determination</div>{body}'
 
 
 def log_html(sim: Simulation, world: GridWorld | None = None) -> str:

@@ -286,3 +286,16 @@ def test_hovering_a_cell_with_its_own_reward_says_it(widget):
     widget.set_cell_reward(2, 0, 10.0)
     click(widget, 2, 0, "mouse_move")
     assert "entering it pays +10, its own reward" in text(widget.panels.hover.value)
+
+
+def test_an_exercise_leaves_what_others_hid_or_disabled_alone(widget):
+    widget._ui.restore.layout.display = "none"  # hidden by some other concern
+    widget._ui.show_training(True)  # Run, Step and the sweeps wait for a training
+    widget.locked = ["step"]
+    widget.controls = None
+    assert widget._ui.run.disabled and widget._ui.sweep.disabled
+    assert not shows(widget._ui.restore)
+    widget.locked = []
+    assert widget._ui.step.disabled  # still training: unlocking does not enable it early
+    widget._ui.show_training(False)
+    assert not widget._ui.step.disabled and not widget._ui.run.disabled

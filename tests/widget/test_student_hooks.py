@@ -192,6 +192,9 @@ def test_a_students_epsilon_greedy_chooses_and_its_errors_show(cliff):
     cliff.choose = always_right
     record = cliff.step()
     assert record.action == 3 and picks == [cliff.simulation.learner.epsilon]
+    shown = text(cliff.panels.choice.value)
+    assert "your ε-greedy (ε = 0.300 ) chose RIGHT →" in shown and "nan" not in shown
+    assert ("not a best action" in shown) == record.choice.explored
 
     def float_action(q_row, epsilon, rng):
         return 2.0
