@@ -282,3 +282,23 @@ def test_a_failing_update_pauses_a_run_and_a_training():
         w.close()
 
     scenario(body)
+
+
+def expected_sarsa_update(q, s, a, r, s_next, terminated, alpha, gamma, epsilon):
+    row = q[s_next]
+    best = row == row.max()
+    probabilities = epsilon / len(row) + (1 - epsilon) * best / best.sum()
+    target = r if terminated else r + gamma * probabilities @ row
+    return q[s, a] + alpha * (target - q[s, a])
+
+
+def test_expected_sarsa_takes_its_signature_with_epsilon_last():
+    w = qw.QLearningWidget(preset="Cliff", seed=3, method="expected-sarsa")
+    twin = qw.QLearningWidget(preset="Cliff", seed=3, method="expected-sarsa")
+    w.update = expected_sarsa_update
+    w.train(15)
+    twin.train(15)
+    np.testing.assert_allclose(w.simulation.learner.q, twin.simulation.learner.q, atol=1e-9)
+    assert w.simulation.learner.differences == 0
+    w.close()
+    twin.close()
