@@ -25,6 +25,7 @@ from ..engine.agents import METHODS
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import PIT_MODES, Cell, GridWorld
 from . import layout, panels, parameters, views
+from .authoring import Exercise, screen_action
 from .canvas import CurvePainter, GridPainter, GridView
 from .controls import SPEED_MAX, TOOL_NAMES, TRAIT_CONTROLS, bind, build_controls
 from .dp import DynamicProgramming, Planner
@@ -32,7 +33,7 @@ from .driving import Driving
 from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
 from .looks import Looks
-from .parameters import CUSTOM, Learning
+from .parameters import CUSTOM, METHOD_LABELS, Learning
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
 from .snapshot import Snapshot
@@ -40,11 +41,8 @@ from .traits import Choice, Flag, Milliseconds, Seconds, UnitInterval, instance_
 
 __all__ = ["QLearningWidget"]
 
-#: The algorithm's names as the dropdown shows them, accepted for ``method`` too.
-METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
-
-class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks):
+class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks, Exercise):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -77,7 +75,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
     show_numbers : bool
         Print every triangle's value on it.
     edit_tool : str
-        What a click on a cell toggles: ``"wall"``, ``"pit"``, ``"goal"`` or ``"empty"``.
+        What a click on a cell does: ``"wall"``, ``"pit"``, ``"goal"``, ``"empty"``, ``"reward"``.
     max_steps : int, optional
         Steps before an episode is cut off; the preset's own limit (100 for the lesson
         grids) if omitted.
@@ -88,6 +86,8 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
         is open (10 minutes; None never pauses), so a forgotten tab does not hold a core.
     palette, theme, presentation : str, str, bool
         Colours, card and large type (``qwidget.widget.looks``), given as keywords.
+    controls, locked, update, choose : optional
+        Controls shown and locked (``widget.authoring``); the student's rules (``student_rules``).
 
     Attributes
     ----------
@@ -154,6 +154,10 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
         max_steps: int | None = None,
         cell_size: int | None = None,
         idle_after: float | None = IDLE_AFTER,
+        controls: list[str] | None = None,
+        locked: list[str] | None = None,
+        update: Callable | None = None,
+        choose: Callable | None = None,
         **kwargs,
     ) -> None:
         self._ready = self._closed = False
@@ -162,10 +166,10 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
         self._curve_key: tuple | None = None
         self._custom_world: GridWorld | None = None
         self._runner = Runner(
-            step=lambda: self._simulation.step(),
-            train=lambda episodes: self._simulation.train(episodes),
+            step=lambda: self._learn_step(),  # the student's rule, if any (student_rules)
+            train=lambda episodes: self._learn_train(episodes),
             repaint=lambda: self.render(),
-            report=lambda error: self.errors.report(error),
+            report=lambda error: self._reported(error),
             on_state=self._on_runner_state,
             on_progress=lambda done, total: self._ui.show_progress(done, total),
             on_trained=self._trained,
@@ -195,6 +199,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
             self._planner = Planner(simulation.world)
             self._adopt_traits(simulation)
             self._build(cell_size)
+            self._author(controls, locked, update, choose)
         self._runner.speed = self.speed
         self._view_count = 0  # ipywidgets then counts the views the browsers show
         self._ready = True
@@ -234,7 +239,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
         self._mouse = GridInput(
             self.painter,
             guard=guard,
-            on_press=self._pressed,
+            on_press=self._press,  # a locked map, the Reward tool, or else _pressed
             on_hover=self.render,
             on_ready=lambda: self.render(full=True),  # a reload or a new view starts blank
         )
@@ -243,7 +248,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
 
     def _guard(self, callback: Callable) -> Callable:
         """A control or canvas callback: serialised, an interaction, errors shown."""
-        return self.errors.guard(callback, before=self._runner.touch)
+        return self.errors.guard(screen_action(callback), before=self._runner.touch)
 
     # -- the traits and the engine ----------------------------------------------------------
 
@@ -266,6 +271,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
             for name, value in learning.traits().items():
                 setattr(self, name, value)
             self.slip, self.pit_mode = sim.world.slip, sim.world.pit
+            self._adopt_authoring(sim)
 
     @observe(*parameters.APPLIED, "show_policy", "view", "show_numbers", "show_dp_policy")
     @entry
@@ -407,7 +413,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
     @entry
     def step(self) -> StepRecord:
         """Take one step, repaint, and return its record (what the panels show)."""
-        record = self._simulation.step()
+        record = self._learn_step()
         self.render()
         return record
 
@@ -490,7 +496,7 @@ class QLearningWidget(Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks
         self._runner.stop()
         start = time.perf_counter()
         with self._ui.progress_shown(episodes) as progress:
-            rewards = self._simulation.train(episodes, progress=progress)
+            rewards = self._learn_train(episodes, progress)
         self._trained(len(rewards), time.perf_counter() - start)
         return rewards
 

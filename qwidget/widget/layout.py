@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import ipywidgets as widgets
 
 from ..engine.simulation import Simulation
-from . import panels, scene
+from . import panels, scene, student_rules
 from .canvas import CurvePainter, GridPainter
 from .scene import Picture
 
@@ -41,10 +41,12 @@ class Panels:
     log: widgets.HTML
     left: widgets.VBox
     _legend: tuple | None = None  # what the legend shows: view, scale, undefined cells
+    #: What the status line says when there is nothing to say (None: how to edit the map).
+    hint: str | None = None
 
     def say(self, message: str, warn: bool = False) -> None:
         """Show ``message`` on the status line (highlighted with ``warn``)."""
-        self.status.value = panels.status_html(message, warn)
+        self.status.value = panels.status_html(message, warn, self.hint)
 
     def show(
         self,
@@ -68,9 +70,10 @@ class Panels:
             self.legend.value = panels.legend_html(picture.scale, picture)
         self.formula.value = panels.formula_html(sim.learner.method)
         self.stats.value = panels.stats_html(sim)
-        self.choice.value = panels.choice_html(sim.last, world)
-        self.update.value = panels.update_html(sim.last, world)
-        self.log.value = panels.log_html(sim.log, world=world)
+        self.choice.value = student_rules.choice_html(sim, world)
+        # With a student's rule, these also show the student's choice and new Q.
+        self.update.value = student_rules.update_html(sim, world)
+        self.log.value = student_rules.log_html(sim, world)
         self.hover.value = panels.hover_html(world, sim.learner.q, hover, picture)
         self.note.value = panels.note_html(picture)
 

@@ -428,6 +428,8 @@ def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
         f"{ARROWS[Action(record.action)]} {_cell(record.next_position)}  "
         f"R {_reward(record.reward):>4}  {how}  {learned}{end}"
     )
+    if getattr(record.update, "differs", False):  # a student's update (student_rules)
+        line += "  ≠ rule"
     return line
 
 
@@ -498,6 +500,8 @@ def hover_html(
     state = world.state_of(x, y)
     head = f"<b>Cell ({x},{y})</b>"
     look = DEFAULT if picture is None else picture.look
+    if (x, y) in world.cell_rewards:  # the tag on the cell, in words
+        head += f" (entering it pays {world.cell_rewards[(x, y)]:+g}, its own reward)"
     if kind == Cell.WALL:
         return f"{head}: wall {glyphs.svg_icon(kind, look, 14)}, the agent cannot enter it."
     if world.is_terminal(state):
@@ -635,8 +639,11 @@ def formula_html(method: str) -> str:
     )
 
 
-def status_html(message: str = "", warn: bool = False) -> str:
-    """The status line under the controls."""
+def status_html(message: str = "", warn: bool = False, hint: str | None = None) -> str:
+    """The status line under the controls; with no message, ``hint`` (an exercise's) or how to
+    edit the map."""
+    if not message and hint:
+        return f'<span class="qw-muted">{escape(hint)}</span>'
     if not message:
         return (
             '<span class="qw-muted">Click cells to edit them with the chosen tool; the start '
