@@ -161,9 +161,10 @@ def test_the_back_button_is_off_when_there_is_nothing_to_undo(widget):
     widget.train(3)  # Train N keeps no history
     assert widget._drive.back.disabled
     before = shown(widget)
-    widget._drive.back.click()  # a click that got through anyway: shown, nothing changes
-    assert "there is no step to undo" in widget.errors.text
+    widget._drive.back.click()  # a click that got through anyway is refused: nothing changes
     assert shown(widget) == before
+    with pytest.raises(ValueError, match="there is no step to undo"):
+        widget.back()  # from Python the engine's error says why
     widget.step()
     widget.reset_all()
     assert widget._drive.back.disabled
