@@ -20,11 +20,12 @@ import ipywidgets as widgets
 import numpy as np
 from traitlets import observe
 
-from ..engine import checks, presets
-from ..engine.agents import METHODS
+from ..engine import checks
+from ..engine.agents import ALL_METHODS
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import PIT_MODES, Cell, GridWorld
-from . import layout, panels, parameters, views
+from . import beyond, layout, panels, parameters, views
+from .beyond_widget import RuleParameters, rule_sliders
 from .canvas import CurvePainter, GridPainter, GridView
 from .controls import SPEED_MAX, TOOL_NAMES, TRAIT_CONTROLS, bind, build_controls
 from .dp import DynamicProgramming, Planner
@@ -38,10 +39,10 @@ from .traits import Choice, Flag, Milliseconds, Seconds, UnitInterval, instance_
 __all__ = ["QLearningWidget"]
 
 #: The algorithm's names as the dropdown shows them, accepted for ``method`` too.
-METHOD_LABELS = {label: key for key, label in METHODS.items()}
+METHOD_LABELS = {label: key for key, label in ALL_METHODS.items()}
 
 
-class QLearningWidget(widgets.VBox, DynamicProgramming):
+class QLearningWidget(widgets.VBox, DynamicProgramming, RuleParameters):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -60,7 +61,10 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     simulation : Simulation, optional
         An existing simulation to show and drive (e.g. from ``Simulation.load``).
     method : str
-        ``"q-learning"``, ``"sarsa"``, ``"expected-sarsa"`` or ``"double-q"``.
+        ``"q-learning"``, ``"sarsa"``, ``"expected-sarsa"``, ``"double-q"``, or one of the rules
+        beyond one step: ``"n-step-sarsa"``, ``"sarsa-lambda"``, ``"dyna-q"``, ``"dyna-q+"``.
+    n_step, lam, planning_steps, kappa
+        Keywords (and traits) of those rules (``qw.QLearner``); shown only when they apply.
     decay_epsilon : bool
         Multiply ε by ``epsilon_decay`` after every episode, down to ``epsilon_min``.
     epsilon_decay, epsilon_min : float
@@ -70,7 +74,8 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     view : str
         What the triangles show: ``"q"`` (Q), ``"q*"`` (the optimal Q), ``"error"``
         (Q − Q*, with the cells whose greedy action is wrong outlined) or ``"visits"``
-        (updates per state and action); see ``qwidget.widget.views``.
+        (updates per state and action) or ``"traces"`` (Sarsa(λ)'s eligibility); see
+        ``qwidget.widget.views``.
     show_numbers : bool
         Print every triangle's value on it.
     edit_tool : str
@@ -113,7 +118,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     )
     edit_tool = Choice("wall", lambda _: TOOL_NAMES, help="What a click on a cell toggles.")
     running = Flag(False, help="Whether the agent is stepping on its own.")
-    method = Choice("q-learning", lambda _: METHODS, aliases=METHOD_LABELS, help="The update rule.")
+    method = Choice("q-learning", lambda _: ALL_METHODS, aliases=METHOD_LABELS, help="Update rule.")
     decay_epsilon = Flag(False, help="Multiply ε by epsilon_decay after each episode.")
     epsilon_decay = UnitInterval(0.99, help="Factor applied to ε after each episode, in [0, 1].")
     epsilon_min = UnitInterval(0.01, help="Floor that decay never takes ε below, in [0, 1].")
@@ -171,7 +176,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
             self.seed = checks.seed(seed)
             if simulation is not None:
                 instance_of("simulation", simulation, Simulation)
-                world = simulation.world
+                world = parameters.first_world(simulation)
             if world is not None:
                 instance_of("world", world, GridWorld)
                 preset = parameters.preset_of(world)
@@ -183,9 +188,8 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
             self.show_policy, self.edit_tool, self.idle_after = show_policy, edit_tool, idle_after
             self.view, self.show_numbers = view, show_numbers
             if simulation is None:
-                world = world if world is not None else presets.load(self.preset)
-                limit = parameters.max_steps_of(self.preset) if max_steps is None else max_steps
-                simulation = parameters.new_simulation(world, self._learning(), self.seed, limit)
+                learning, seed = self._learning(), self.seed
+                simulation = parameters.for_preset(self.preset, learning, seed, max_steps, world)
             self._simulation = simulation
             self._planner = Planner(simulation.world)
             self._adopt_traits(simulation)
@@ -199,7 +203,8 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self.painter = GridPainter(self._simulation.world, cell_size, target=layout.GRID_TARGET)
         self.curve = CurvePainter(width=layout.RIGHT_WIDTH - 24, height=140)
         #: The control widgets (``_ui.run``, ``_ui.alpha``, ...); see ``controls.Controls``.
-        self._ui = build_controls(parameters.preset_options(self._custom_world), self.preset)
+        options = parameters.preset_options(self._custom_world)
+        self._ui = build_controls(options, self.preset, rule_sliders())
         self.errors = ErrorArea()
         self.panels, self.children = layout.arrange(
             self.painter, self.curve, self._ui.box, self.errors
@@ -223,6 +228,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         c.improve.on_click(guard(lambda _: self._planned(self.improve, uses_pi=True)))
         for name, button in c.tools.items():
             button.on_click(guard(lambda _, name=name: setattr(self, "edit_tool", name)))
+        self._wire_rules(guard)
         c.show_tool(self.edit_tool)
         c.show_speed(self.speed)
         self._mouse = GridInput(
@@ -291,9 +297,8 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     def _on_method(self, change) -> None:
         if not self._ready or self._simulation.learner.method == change["new"]:
             return
-        world, max_steps = self._simulation.world, self._simulation.max_steps
-        self._replace(parameters.new_simulation(world, self._learning(), self.seed, max_steps))
-        self.panels.say(f"{METHODS[change['new']]}: learning starts afresh on the same map.")
+        self._replace(parameters.renewed(self._simulation, self._learning(), self.seed))
+        self.panels.say(f"{ALL_METHODS[change['new']]}: learning starts afresh on the same map.")
 
     @observe("edit_tool")
     @entry
@@ -368,11 +373,10 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
     # -- changing the world -----------------------------------------------------------------
 
     def _load_map(self, preset: str) -> None:
-        if preset == CUSTOM:
-            world, max_steps = self._custom_world, self._simulation.max_steps
-        else:
-            world, max_steps = presets.load(preset), parameters.max_steps_of(preset)
-        self._replace(parameters.new_simulation(world, self._learning(), self.seed, max_steps))
+        # A custom map keeps its step limit; a preset brings its own, and its schedule if any.
+        custom = preset == CUSTOM
+        limit, world = (self._simulation.max_steps, self._custom_world) if custom else (None, None)
+        self._replace(parameters.for_preset(preset, self._learning(), self.seed, limit, world))
 
     def _replace(self, simulation: Simulation) -> None:
         """Drive ``simulation`` from now on (a run or a training stops) and repaint everything."""
@@ -501,8 +505,9 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         """Show and drive ``simulation`` instead (the parameter traits follow it)."""
         instance_of("simulation", simulation, Simulation)
         self._runner.stop()
-        preset = parameters.preset_of(simulation.world)
-        self._custom_world = simulation.world if preset == CUSTOM else None
+        world = parameters.first_world(simulation)
+        preset = parameters.preset_of(world)
+        self._custom_world = world if preset == CUSTOM else None
         self._replace(simulation)
         with self._quietly():
             self._ui.preset.options = parameters.preset_options(self._custom_world)
@@ -527,10 +532,11 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         self.painter.paint(GridView.of(sim, hover, self.show_policy, **shown))
         self.panels.fit(self.painter.canvas.width)
         self.panels.show(sim, hover, picture, legend=full)
-        key = (self._generation, sim.episode)
+        marks = beyond.change_episodes(sim)  # where a scheduled map changed
+        key = (self._generation, sim.episode, marks)
         if key != self._curve_key:
             self._curve_key = key
-            self.curve.paint(sim.episode_rewards)
+            self.curve.paint(sim.episode_rewards, marks)
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""

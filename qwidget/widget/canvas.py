@@ -9,8 +9,8 @@
    colour scale, an option or the map changed;
 2. ``marks``: the cells' glyphs (emoji), above the triangles so the start's glyph shows;
    repainted only when the map changes;
-3. ``overlay``: the path (the ice's moves marked), the agent and the hovered cell; repainted
-   every frame.
+3. ``overlay``: the path (the ice's moves marked), the outlines of the pairs Dyna planned
+   from in the last step, the agent and the hovered cell; repainted every frame.
 
 It remembers what the browser shows (the world, the view and its scale, a copy of the numbers
 shown) and works out what to send from that, so the widget just calls
@@ -31,7 +31,7 @@ from ipycanvas import Canvas, MultiCanvas, hold_canvas
 
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import GridWorld
-from . import scene
+from . import beyond, scene
 from .panels import CURVE_WINDOW, curve_geometry
 
 __all__ = ["GridPainter", "CurvePainter", "GridView", "Frame", "frame", "LAYERS", "EMOJI_FONT"]
@@ -40,6 +40,8 @@ LAYERS = ("cells", "values", "marks", "overlay")
 EMOJI_FONT = "'Noto Color Emoji', 'Apple Color Emoji', 'Segoe UI Emoji', sans-serif"
 TEXT_FONT = "system-ui, -apple-system, 'Segoe UI', sans-serif"
 _NO_POLYGONS = np.zeros((0, 3, 2), dtype=np.float32)
+#: The learning curve's mark of a scheduled map change.
+MARK_RGB = (255, 140, 90)
 #: The cell sizes (pixels) a painter accepts: below 8 nothing is legible, and above 256 a
 #: grid of any size quickly outgrows what a browser canvas can hold (and shows blank).
 CELL_SIZES = (8, 256)
@@ -84,7 +86,8 @@ class GridView:
     one the grid shows ``q`` in the Q view. ``numbers`` prints every triangle's value,
     ``policy`` draws the greedy arrows of ``picture.greedy``, ``dp_policy`` (``(n_states, 4)``
     probabilities) the DP policy's arrows, and ``slips`` (``(state, direction moved, next
-    state)`` of the episode's slipped steps) marks the moves the ice made on the path.
+    state)`` of the episode's slipped steps) marks the moves the ice made on the path;
+    ``planned`` (``(k, 2)`` state and action) outlines the pairs Dyna planned from.
     """
 
     world: GridWorld
@@ -98,6 +101,7 @@ class GridView:
     numbers: bool = False
     dp_policy: np.ndarray | None = None
     slips: Sequence[tuple[int, int, int]] = ()
+    planned: np.ndarray | None = None
 
     @classmethod
     def of(
@@ -107,8 +111,8 @@ class GridView:
         policy: bool = False,
         **shown,
     ) -> GridView:
-        """What ``sim`` shows now: its world, Q, agent, trails and slips (``shown``: the
-        remaining fields)."""
+        """What ``sim`` shows now: its world, Q, agent, trails, slips and the last step's
+        planning (``shown``: the remaining fields)."""
         return cls(
             sim.world,
             sim.learner.q,
@@ -118,6 +122,7 @@ class GridView:
             hover,
             policy,
             slips=episode_slips(sim),
+            planned=beyond.planned_pairs(sim),
             **shown,
         )
 
@@ -291,6 +296,9 @@ class GridPainter:
             if view.numbers:
                 labels = scene.number_labels(picture, grid, values.states)
         slips = scene.slip_marks(grid, view.slips)
+        planned = _NO_POLYGONS
+        if view.planned is not None and len(view.planned):
+            planned = beyond.planned_triangles(grid, view.planned)
 
         with frame(self.canvas):
             if cells is not None:
@@ -299,7 +307,7 @@ class GridPainter:
                 self.canvas[1].clear()
             if len(values.states):
                 self._draw_values(values, arrows, dp, labels)
-            self._draw_overlay(top, ghost, view.hover, slips)
+            self._draw_overlay(top, ghost, view.hover, slips, planned)
 
         self._shown = _Shown(
             world,
@@ -409,9 +417,15 @@ class GridPainter:
         ghost: np.ndarray,
         hover: tuple[int, int] | None,
         slips: np.ndarray = _NO_POLYGONS[:, :2],
+        planned: np.ndarray = _NO_POLYGONS,
     ) -> None:
         layer, size = self.canvas[3], self.grid.cell_size
         layer.clear()
+        if len(planned):  # Dyna's planning of the last step: an outline on each pair planned
+            layer.stroke_style = _css(beyond.PLANNED_RGB, 0.95)
+            layer.line_width = max(2.0, size / 26)
+            layer.line_join = "round"
+            layer.stroke_polygons(planned)
         layer.line_cap = "round"
         layer.line_join = "round"
         if len(ghost) > 1:  # the episode that just ended, faint, until the next step
@@ -461,9 +475,10 @@ class CurvePainter:
         self.canvas.add_class("qw-curve")
         self.box = (44.0, 12.0, width - 54.0, height - 34.0)
 
-    def paint(self, rewards: np.ndarray) -> None:
-        """Redraw the whole curve for ``rewards``, one per finished episode."""
-        curve = curve_geometry(rewards, self.box, self.window)
+    def paint(self, rewards: np.ndarray, marks: Sequence[float] = ()) -> None:
+        """Redraw the whole curve for ``rewards``, one per finished episode, with a dashed
+        vertical line at each of ``marks`` (positions among the episodes: a map change)."""
+        curve = curve_geometry(rewards, self.box, self.window, marks)
         c, (left, top, width, height) = self.canvas, self.box
         with frame(c):
             c.clear()
@@ -484,6 +499,8 @@ class CurvePainter:
             if curve.zero is not None:
                 c.stroke_style = "#3a4259"
                 c.stroke_line(left, curve.zero, left + width, curve.zero)
+            if len(curve.marks):
+                self._draw_marks(curve.marks)
             c.line_join = "round"
             c.stroke_style = "rgba(0, 229, 255, 0.35)"
             c.line_width = 1
@@ -508,3 +525,20 @@ class CurvePainter:
             c.fill_text("episode 1", left, top + height + 6)
             c.text_align = "right"
             c.fill_text(f"episode {curve.episodes}", left + width, top + height + 6)
+
+    def _draw_marks(self, xs: np.ndarray) -> None:
+        """Dashed vertical lines where the map changed, labelled at the top."""
+        c, (left, top, width, height) = self.canvas, self.box
+        c.stroke_style = _css(MARK_RGB)
+        c.line_width = 1.5
+        c.set_line_dash([4, 3])
+        for x in xs.tolist():
+            c.stroke_line(x, top, x, top + height)
+        c.set_line_dash([])
+        c.fill_style = _css(MARK_RGB)
+        last = float(xs[-1])
+        right = last > left + 0.7 * width  # keep the label inside the plot
+        c.text_align = "right" if right else "left"
+        c.text_baseline = "top"
+        c.fill_text("map changed", last - 3 if right else last + 3, top + 2)
+        c.fill_style = "#9aa3b8"

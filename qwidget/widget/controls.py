@@ -12,14 +12,18 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import ipywidgets as widgets
 from traitlets import HasTraits
 
-from ..engine.agents import METHODS
+from ..engine.agents import ALL_METHODS
 from ..engine.world import PIT_MODES
 from .running import serialized
 from .views import VIEWS
+
+if TYPE_CHECKING:  # built by the widget's beyond_widget module, which imports bind from here
+    from .beyond_widget import RuleSliders
 
 __all__ = [
     "Controls",
@@ -126,6 +130,7 @@ class Controls:
     evaluate: widgets.Button
     improve: widgets.Button
     dp_policy: widgets.Checkbox
+    rules: RuleSliders
     box: widgets.Box
 
     def show_running(self, running: bool) -> None:
@@ -199,8 +204,11 @@ def bind(
     owner.observe(to_control, name)
 
 
-def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Controls:
-    """The controls with their default values; ``preset_options`` are (label, name) pairs."""
+def build_controls(
+    preset_options: list[tuple[str, str]], preset: str, rules: RuleSliders
+) -> Controls:
+    """The controls with their default values; ``preset_options`` are (label, name) pairs,
+    ``rules`` the sliders of the rules beyond one step (placed under α, γ and ε)."""
     dropdown = widgets.Dropdown(
         options=preset_options,
         value=preset,
@@ -210,7 +218,7 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
     )
     dropdown.add_class("qw-preset")
     method = widgets.Dropdown(
-        options=[(label, key) for key, label in METHODS.items()],
+        options=[(label, key) for key, label in ALL_METHODS.items()],
         value="q-learning",
         description="Algorithm",
         style={"description_width": "64px"},
@@ -294,7 +302,9 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
     edits = _row(edit_label, *tools.values(), restore, policy, gap="5px")
     training = _row(episodes, train, progress, gap="5px")
     view, numbers, sweep, evaluate, improve, dp_policy, planning = _view_controls()
-    box = widgets.VBox([header, sliders, options, planning, _row(edits, training, gap="14px")])
+    box = widgets.VBox(
+        [header, sliders, rules.row, options, planning, _row(edits, training, gap="14px")]
+    )
     box.add_class("qw-controls")
     return Controls(
         preset=dropdown,
@@ -325,6 +335,7 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
         evaluate=evaluate,
         improve=improve,
         dp_policy=dp_policy,
+        rules=rules,
         box=box,
     )
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import ipywidgets as widgets
 
 from ..engine.simulation import Simulation
-from . import panels, scene
+from . import beyond, panels, scene
 from .canvas import CurvePainter, GridPainter
 from .scene import Picture
 
@@ -66,10 +66,10 @@ class Panels:
         if legend or key != self._legend:
             self._legend = key
             self.legend.value = panels.legend_html(picture.scale, picture)
-        self.formula.value = panels.formula_html(sim.learner.method)
-        self.stats.value = panels.stats_html(sim)
+        self.formula.value = beyond.formula_html(sim.learner.method)
+        self.stats.value = panels.stats_html(sim) + beyond.schedule_html(sim)
         self.choice.value = panels.choice_html(sim.last, world)
-        self.update.value = panels.update_html(sim.last, world)
+        self.update.value = beyond.update_html(sim, world)
         self.log.value = panels.log_html(sim.log, world=world)
         self.hover.value = panels.hover_html(world, sim.learner.q, hover, picture)
         self.note.value = panels.note_html(picture)

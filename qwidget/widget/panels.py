@@ -14,7 +14,7 @@ numbers are the engine's own (``Choice``, ``Update``, ``StepRecord``); nothing i
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from html import escape
 from pathlib import Path
 
@@ -57,6 +57,10 @@ BOOTSTRAP = {
     "sarsa": "Q(s',a')",
     "expected-sarsa": "E<sub>π</sub>[Q(s',·)]",
     "double-q": "Q<sub>B</sub>(s', argmax<sub>a'</sub> Q<sub>A</sub>(s',a'))",
+    "n-step-sarsa": "Q(S<sub>t+n</sub>,A<sub>t+n</sub>)",
+    "sarsa-lambda": "Q(s',a')",
+    "dyna-q": "max<sub>a'</sub> Q(s',a')",
+    "dyna-q+": "max<sub>a'</sub> Q(s',a')",
 }
 
 #: The widget's style sheet (``widget.css`` beside this module), scoped to ``.qw-root``.
@@ -223,7 +227,7 @@ def choice_html(record: StepRecord | Sweep | None, world: GridWorld | None = Non
 def _bootstrap_label(update: Update) -> str:
     if update.method == "double-q" and update.table == "B":
         return "Q<sub>A</sub>(s', argmax<sub>a'</sub> Q<sub>B</sub>(s',a'))"
-    if update.method == "sarsa" and update.next_action is not None:
+    if update.method in ("sarsa", "sarsa-lambda") and update.next_action is not None:
         return f"Q(s',a'), a' = {ARROWS[Action(update.next_action)]}"
     return BOOTSTRAP[update.method]
 
@@ -321,10 +325,14 @@ def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
         end = " 🏆" if record.reward > 0 else " 💀"
     elif record.truncated:
         end = " ⏱"
+    if record.world_changed:
+        end += " 🔀 map changed"
+    # n-step Sarsa's update waits for n rewards: no new Q on the first n - 1 steps.
+    learned = "Q waits" if record.update is None else f"Q={number(record.update.new_q)}"
     line = (
         f"{record.episode}:{record.step:<3d} {_cell(record.position)} "
         f"{ARROWS[Action(record.action)]} {_cell(record.next_position)}  "
-        f"R {_reward(record.reward):>4}  {how}  Q={number(record.update.new_q)}{end}"
+        f"R {_reward(record.reward):>4}  {how}  {learned}{end}"
     )
     return line
 
@@ -502,7 +510,8 @@ def legend_html(scale: float, picture: scene.Picture | None = None) -> str:
 
 
 def formula_html(method: str) -> str:
-    """The update rule of ``method`` as one line."""
+    """The update rule of ``method``, a one-step rule, as one line (those beyond one step:
+    ``qwidget.widget.beyond.formula_html``)."""
     future = BOOTSTRAP[method]
     label = METHODS[method]
     return (
@@ -550,6 +559,8 @@ class CurveGeometry:
         The reward range plotted.
     episodes : int
         How many episodes the curve covers.
+    marks : numpy.ndarray
+        The x pixels of the vertical marks (a scheduled change of the map).
     """
 
     raw: np.ndarray
@@ -558,14 +569,18 @@ class CurveGeometry:
     low: float
     high: float
     episodes: int
+    marks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.float32))
 
 
 def curve_geometry(
     rewards: np.ndarray,
     box: tuple[float, float, float, float],
     window: int = CURVE_WINDOW,
+    marks: Iterable[float] = (),
 ) -> CurveGeometry:
-    """Place ``rewards`` (one per episode) in ``box`` = (left, top, width, height) pixels."""
+    """Place ``rewards`` (one per episode) in ``box`` = (left, top, width, height) pixels;
+    ``marks`` are positions among the episodes (0 the first, 2.5 between the third and the
+    fourth) to mark with a vertical line."""
     rewards = np.asarray(rewards, dtype=float)
     left, top, width, height = box
     n = len(rewards)
@@ -595,6 +610,10 @@ def curve_geometry(
         return top + height * (high - values) / (high - low)
 
     zero = float(to_y(np.array(0.0))) if low <= 0.0 <= high else None
+    where = np.clip(np.asarray(list(marks), dtype=float), 0.0, n - 1)
+    if n > columns:  # the episodes' columns, as the points are placed
+        where = where * columns / n
+    step = width / max(1, (columns if n > columns else n) - 1)
     return CurveGeometry(
         raw=np.stack([xs, to_y(raw)], axis=1).astype(np.float32),
         mean=np.stack([xs, to_y(mean)], axis=1).astype(np.float32),
@@ -602,4 +621,5 @@ def curve_geometry(
         low=low,
         high=high,
         episodes=n,
+        marks=(left + where * step).astype(np.float32),
     )

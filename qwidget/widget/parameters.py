@@ -8,10 +8,11 @@ and says which preset a world is an unedited copy of.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 
 from ..engine import presets
-from ..engine.agents import QLearner
+from ..engine.agents import RULE_PARAMETERS, QLearner
 from ..engine.simulation import Simulation
 from ..engine.world import GridWorld
 
@@ -23,6 +24,10 @@ __all__ = [
     "preset_of",
     "max_steps_of",
     "new_simulation",
+    "first_world",
+    "for_preset",
+    "renewed",
+    "schedule_of",
     "preset_options",
 ]
 
@@ -36,7 +41,8 @@ class Learning:
 
     ``epsilon`` is the starting ε (the slider's); with ``decay_epsilon`` off,
     ``epsilon_decay`` and ``epsilon_min`` are kept for when it is turned on again, but do not
-    apply.
+    apply. ``n_step``, ``lam``, ``planning_steps`` and ``kappa`` are handed to every learner
+    and used only by the rules beyond one step that need them (``RULE_PARAMETERS``).
     """
 
     alpha: float
@@ -46,6 +52,10 @@ class Learning:
     decay_epsilon: bool
     epsilon_decay: float
     epsilon_min: float
+    n_step: int = 4
+    lam: float = 0.9
+    planning_steps: int = 10
+    kappa: float = 1e-4
 
     @classmethod
     def of_traits(cls, owner: object) -> Learning:
@@ -76,12 +86,22 @@ class Learning:
             method=self.method,
             seed=seed,
             **self.decay_params(),
+            **self.rule_params(),
         )
+
+    def rule_params(self) -> dict[str, float]:
+        """``n_step``, ``lam``, ``planning_steps`` and ``kappa``, for any learner."""
+        return {name: getattr(self, name) for name in RULE_PARAMETERS}
 
     @classmethod
     def of(cls, learner: QLearner, kept: Learning) -> Learning:
-        """The settings ``learner`` was made with; ``kept`` fills in an unused decay."""
+        """The settings ``learner`` was made with; ``kept`` fills in an unused decay and the
+        parameters its rule does not use (a loaded Q-learner has no λ of its own)."""
         decaying = learner.epsilon_decay < 1.0
+        rule = {
+            name: getattr(learner if learner.method in methods else kept, name)
+            for name, methods in RULE_PARAMETERS.items()
+        }
         return cls(
             alpha=learner.alpha,
             gamma=learner.gamma,
@@ -90,6 +110,7 @@ class Learning:
             decay_epsilon=decaying,
             epsilon_decay=learner.epsilon_decay if decaying else kept.epsilon_decay,
             epsilon_min=learner.epsilon_min if decaying else kept.epsilon_min,
+            **rule,
         )
 
 
@@ -103,6 +124,7 @@ APPLIED = (
     "epsilon_min",
     "slip",
     "pit_mode",
+    *RULE_PARAMETERS,
 )
 
 
@@ -111,7 +133,9 @@ def apply(sim: Simulation, learning: Learning, name: str, value: object) -> None
 
     ``learning`` holds every learning trait, ``value`` included. α and γ change only
     themselves; a new ε restarts ε's decay from it; turning decay off puts ε back to the
-    slider's value; slip and pit mode replace the world with one under the new rule.
+    slider's value; slip and pit mode replace the world with one under the new rule;
+    ``n_step``, ``lam``, ``planning_steps`` and ``kappa`` change the learner in place (a new n
+    applies once no n-step update waits, from the next episode).
     """
     learner, world = sim.learner, sim.world
     if name in ("slip", "pit_mode"):
@@ -125,6 +149,9 @@ def apply(sim: Simulation, learning: Learning, name: str, value: object) -> None
         if learner.initial_epsilon != value:
             learner.set_params(epsilon=value)
             learner.set_params(**learning.decay_params())
+    elif name in RULE_PARAMETERS:
+        if getattr(learner, name) != value:
+            learner.set_params(**{name: value})
     elif name in ("decay_epsilon", "epsilon_decay", "epsilon_min"):
         if name == "decay_epsilon" and not value:
             learner.set_params(epsilon=learning.epsilon)  # decay off: ε is the slider's again
@@ -146,16 +173,58 @@ def preset_of(world: GridWorld) -> str:
     return CUSTOM
 
 
+def first_world(sim: Simulation) -> GridWorld:
+    """The world that says which environment ``sim`` shows: its schedule's first world if
+    the world changes (a BlockingMaze after its change is still the BlockingMaze), else its
+    world."""
+    return sim.world if sim.schedule is None else sim.schedule[0][1]
+
+
 def max_steps_of(preset: str) -> int:
     """The preset's step limit; a world of one's own gets the lesson grids' limit."""
     return presets.get("Simple" if preset == CUSTOM else preset).max_steps
 
 
 def new_simulation(
-    world: GridWorld, learning: Learning, seed: int | None, max_steps: int
+    world: GridWorld,
+    learning: Learning,
+    seed: int | None,
+    max_steps: int,
+    schedule: Sequence[tuple[int, GridWorld]] | None = None,
 ) -> Simulation:
-    """A fresh simulation: ``world`` and a new learner with ``learning``'s settings."""
-    return Simulation(world, learning.learner(world, seed), max_steps=max_steps)
+    """A fresh simulation: ``world`` and a new learner with ``learning``'s settings; with a
+    ``schedule`` (which starts with ``world``) the world changes at its step counts."""
+    return Simulation(world, learning.learner(world, seed), max_steps=max_steps, schedule=schedule)
+
+
+def for_preset(
+    preset: str,
+    learning: Learning,
+    seed: int | None,
+    max_steps: int | None = None,
+    world: GridWorld | None = None,
+) -> Simulation:
+    """A fresh simulation of the environment ``preset``: its map (or ``world``, the map a
+    custom environment holds), its step limit unless ``max_steps`` is given, and, for a
+    preset whose map changes, its schedule (:func:`schedule_of`)."""
+    world = presets.load(preset) if world is None else world
+    limit = max_steps_of(preset) if max_steps is None else max_steps
+    return new_simulation(world, learning, seed, limit, schedule_of(preset))
+
+
+def renewed(sim: Simulation, learning: Learning, seed: int | None) -> Simulation:
+    """A fresh simulation of ``sim``'s map, step limit and schedule (a scheduled world starts
+    again from the schedule's first world), with a new learner of ``learning``'s settings."""
+    return new_simulation(first_world(sim), learning, seed, sim.max_steps, sim.schedule)
+
+
+def schedule_of(preset: str) -> list[tuple[int, GridWorld]] | None:
+    """The schedule of a preset whose map changes (``BlockingMaze``, ``ShortcutMaze``), or
+    None for one that stays as it is (and for :data:`CUSTOM`)."""
+    if preset == CUSTOM:
+        return None
+    schedule = presets.schedule(preset)
+    return schedule if len(schedule) > 1 else None
 
 
 def preset_options(custom: GridWorld | None) -> list[tuple[str, str]]:

@@ -23,7 +23,9 @@ from ..engine import checks
 
 __all__ = [
     "Choice",
+    "Count",
     "Flag",
+    "AtLeast",
     "InvalidValue",
     "Milliseconds",
     "Seconds",
@@ -91,6 +93,31 @@ class Milliseconds(Int):
 
 def _spelling(name: str) -> str:
     return name.replace(" ", "").lower()
+
+
+class Count(Int):
+    """A whole number of at least ``minimum`` (0 or 1): n-step Sarsa's n, planning steps."""
+
+    def __init__(self, default: int, *, minimum: int = 0, **kwargs) -> None:
+        super().__init__(default, **kwargs)
+        self.minimum = minimum
+
+    def validate(self, obj, value) -> int:
+        check = checks.positive_int if self.minimum >= 1 else checks.non_negative_int
+        with refusing():
+            return check(self.name, value)
+
+
+class AtLeast(Float):
+    """A finite float no smaller than ``minimum`` (Dyna-Q+'s κ)."""
+
+    def __init__(self, default: float, *, minimum: float = 0.0, **kwargs) -> None:
+        super().__init__(default, **kwargs)
+        self.minimum = minimum
+
+    def validate(self, obj, value) -> float:
+        with refusing():
+            return checks.at_least(self.name, value, self.minimum)
 
 
 class Seconds(Float):

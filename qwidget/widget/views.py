@@ -16,6 +16,9 @@ come from the tables and functions of :mod:`~qwidget.widget.scene`.
     action is not optimal are outlined, and the line under the grid counts them.
 ``"visits"``
     How often each state and action was updated, on a log scale: what ε explored.
+``"traces"``
+    Sarsa(λ)'s eligibility of each state and action (see :mod:`~qwidget.widget.beyond`); the
+    rules without traces show dark triangles, and the legend says why.
 
 Q* is computed by :class:`OptimalCache` when the map, the rules or γ change, never per step.
 Where it does not exist (γ = 1 with a walled-in region or a paying loop), the q* and error
@@ -32,7 +35,7 @@ import numpy as np
 from ..engine.agents import QLearner
 from ..engine.planning import OptimalValues, optimal_actions, optimal_values
 from ..engine.world import Action, GridWorld
-from . import scene
+from . import beyond, scene
 from .scene import Legend, Picture
 
 __all__ = ["Sources", "View", "VIEWS", "view", "picture", "OptimalCache", "error_summary"]
@@ -251,3 +254,9 @@ def visits_view(sources: Sources) -> Picture:
         note=note,
         legend=_legend([0, 1, 10, scale / 10, scale], scene.visits_rgb, scale, text),
     )
+
+
+@view("traces", "traces (eligibility)")
+def traces_view(sources: Sources) -> Picture:
+    """Sarsa(λ)'s eligibility traces: which pairs the next TD error will move, and how much."""
+    return beyond.traces_picture(sources.world, sources.learner)
