@@ -184,6 +184,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming, RuleParameters):
             self.preset = preset
             self.alpha, self.gamma, self.epsilon, self.speed = alpha, gamma, epsilon, speed
             self.method, self.decay_epsilon = method, decay_epsilon
+            self._take_rule_arguments()
             self.epsilon_decay, self.epsilon_min = epsilon_decay, epsilon_min
             self.show_policy, self.edit_tool, self.idle_after = show_policy, edit_tool, idle_after
             self.view, self.show_numbers = view, show_numbers
@@ -373,7 +374,6 @@ class QLearningWidget(widgets.VBox, DynamicProgramming, RuleParameters):
     # -- changing the world -----------------------------------------------------------------
 
     def _load_map(self, preset: str) -> None:
-        # A custom map keeps its step limit; a preset brings its own, and its schedule if any.
         custom = preset == CUSTOM
         limit, world = (self._simulation.max_steps, self._custom_world) if custom else (None, None)
         self._replace(parameters.for_preset(preset, self._learning(), self.seed, limit, world))

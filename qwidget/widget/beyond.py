@@ -248,8 +248,9 @@ def traces_picture(world: GridWorld, learner) -> Picture:
             else "No traces yet: they start at each episode's first step."
         )
         text = (
-            "Triangles: each action's eligibility trace, dark for none, brightest for 1 (the "
-            "pair just taken); older pairs fade by γλ a step."
+            "Triangles: each action's eligibility trace now, dark for none, brightest at 1. "
+            "The pair just taken had 1 when the step's δ was applied, and every trace has "
+            "faded by γλ since: the brightest shows γλ, older pairs less."
         )
     else:
         note = (

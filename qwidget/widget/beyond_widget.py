@@ -121,6 +121,19 @@ class RuleParameters(HasTraits):
     )
     kappa = AtLeast(1e-4, minimum=0.0, help="Dyna-Q+'s exploration bonus weight κ ≥ 0.")
 
+    def __init__(self, **kwargs) -> None:
+        # Set by ``_take_rule_arguments`` once the widget can report a bad value, not by
+        # traitlets on the way up (an error there would leave a half-made widget).
+        self._rule_arguments = {
+            name: kwargs.pop(name) for name in RULE_PARAMETERS if name in kwargs
+        }
+        super().__init__(**kwargs)
+
+    def _take_rule_arguments(self) -> None:
+        """Set the constructor's ``n_step``, ``lam``, ``planning_steps`` and ``kappa``."""
+        for name, value in self._rule_arguments.items():
+            setattr(self, name, value)
+
     def _wire_rules(self, guard: Callable[[Callable], Callable]) -> None:
         """Bind the four sliders to their traits and show those of the chosen rule."""
         for name in RULE_PARAMETERS:
