@@ -97,13 +97,20 @@ _FORMULAS = {
         "with R + κ√τ for a pair not tried for τ steps"
     ),
 }
+#: The planning outline's key, after Dyna's formula.
+_OUTLINE_KEY = (
+    f' <span style="color:rgb{PLANNED_RGB}">△</span> outlined: the pairs planned from in '
+    "the last step"
+)
 
 
 def formula_html(method: str) -> str:
     """The update rule of ``method`` as one line (the one-step rules' as the panels write)."""
     if method not in BEYOND_ONE_STEP:
         return panels.formula_html(method)
-    return f'<div class="qw-formula">{escape(ALL_METHODS[method])}: {_FORMULAS[method]}</div>'
+    key = _OUTLINE_KEY if method in RULE_PARAMETERS["planning_steps"] else ""
+    label = escape(ALL_METHODS[method])
+    return f'<div class="qw-formula">{label}: {_FORMULAS[method]}{key}</div>'
 
 
 def _where(world: GridWorld, state: int, action: int) -> str:
@@ -129,6 +136,11 @@ def planning_sentence(update: Update, world: GridWorld) -> str:
     if planning is None or not planning.updates:
         return "no planning updates (planning steps = 0: this is Q-learning)"
     plural = "s" if planning.updates != 1 else ""
+    if planning.largest_change == 0:
+        return (
+            f"{planning.updates} planning update{plural}, none changed Q (each target "
+            "equalled the value it had)"
+        )
     at = planning.largest_at
     where = _where(world, planning.states[at], planning.actions[at])
     return (

@@ -162,14 +162,14 @@ def test_a_dyna_step_says_what_it_planned_and_outlines_those_pairs(page):
     choose(nb, ".qw-method", ALL_METHODS["dyna-q"], "w.method", "dyna-q")
     wait_until(lambda: visible(nb, ".qw-planning-steps"))
     assert not visible(nb, ".qw-kappa") and not visible(nb, ".qw-lambda")
-    nb.kernel("w.planning_steps = 20; w.alpha = 0.5; w.train(1)")  # a model with the goal in it
+    nb.kernel("w.planning_steps = 20; w.alpha = 0.5; w.train(3)")  # a model with the goal in it
     before = image(canvas)
     assert planned_pixels(before) == 0
     nb.page.locator(".qw-step").click()
-    wait_until(lambda: "planning updates, largest change" in text_of(nb, ".qw-qupdate"))
+    wait_until(lambda: "20 planning updates" in text_of(nb, ".qw-qupdate"))
     said = kernel_value(nb, "beyond.planning_sentence(w.simulation.last.update, w.world)")
-    assert said.split(" at ")[0] in text_of(nb, ".qw-qupdate")
-    assert "20 planning updates" in text_of(nb, ".qw-qupdate")
+    assert said in " ".join(text_of(nb, ".qw-qupdate").split())
+    assert "outlined: the pairs planned from" in text_of(nb, ".qw-formula-line")
     wait_until(lambda: planned_pixels(image(canvas)) > 30)
     flashed = image(canvas)
     # The outlines lie on the planned pairs' cells.

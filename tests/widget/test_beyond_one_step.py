@@ -197,9 +197,17 @@ def test_a_dyna_step_says_how_many_planning_updates_and_the_largest_change(maze)
         f"50 planning updates, largest change {panels.number(planning.largest_change)} at ({x},{y})"
     )
     assert expected in text(w.panels.update.value)
+    assert "outlined: the pairs planned from in the last step" in text(w.panels.formula.value)
     w.planning_steps = 0
     w.step()
     assert "no planning updates" in text(w.panels.update.value)
+
+
+def test_planning_that_changed_nothing_says_so(maze):
+    w = maze(method="dyna-q", planning_steps=5)
+    record = w.step()  # nothing valued yet: every target is 0
+    assert record.planning.updates == 5 and record.planning.largest_change == 0
+    assert "5 planning updates, none changed Q" in text(w.panels.update.value)
 
 
 def test_n_step_sarsa_says_which_earlier_steps_pair_it_updates(maze):

@@ -49,7 +49,7 @@ def test_the_run_loop_lives_in_running_and_knows_no_widget():
     assert sorted(coroutines) == ["_run", "_sleep", "_train"]
 
 
-@pytest.mark.parametrize("module", ["scene", "views", "svg", "running", "parameters"])
+@pytest.mark.parametrize("module", ["scene", "views", "svg", "running", "parameters", "beyond"])
 def test_pure_modules_import_no_widget_library(module):
     assert not {"ipywidgets", "ipycanvas", "traitlets"} & imported(module)
 
