@@ -532,11 +532,10 @@ class QLearningWidget(widgets.VBox, DynamicProgramming, RuleParameters):
         self.painter.paint(GridView.of(sim, hover, self.show_policy, **shown))
         self.panels.fit(self.painter.canvas.width)
         self.panels.show(sim, hover, picture, legend=full)
-        marks = beyond.change_episodes(sim)  # where a scheduled map changed
-        key = (self._generation, sim.episode, marks)
-        if key != self._curve_key:
+        key = (self._generation, sim.episode)
+        if key != self._curve_key:  # a scheduled map change is marked with its episode
             self._curve_key = key
-            self.curve.paint(sim.episode_rewards, marks)
+            self.curve.paint(sim.episode_rewards, beyond.change_episodes(sim))
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""

@@ -133,7 +133,8 @@ def apply(sim: Simulation, learning: Learning, name: str, value: object) -> None
 
     ``learning`` holds every learning trait, ``value`` included. α and γ change only
     themselves; a new ε restarts ε's decay from it; turning decay off puts ε back to the
-    slider's value; slip and pit mode replace the world with one under the new rule;
+    slider's value; slip and pit mode replace the world with one under the new rule (and
+    every world of a schedule);
     ``n_step``, ``lam``, ``planning_steps`` and ``kappa`` change the learner in place (a new n
     applies once no n-step update waits, from the next episode).
     """
@@ -142,6 +143,14 @@ def apply(sim: Simulation, learning: Learning, name: str, value: object) -> None
         rule = "slip" if name == "slip" else "pit"
         if getattr(world, rule) != value:
             sim.set_world(world.replace(**{rule: value}))
+        if sim.schedule is not None and any(
+            getattr(later, rule) != value for _, later in sim.schedule
+        ):
+            # The rule holds for the maps to come too: BlockingMaze's moved wall keeps the
+            # slip a person chose, and so does Reset All's first map.
+            sim.schedule = tuple(
+                (steps, later.replace(**{rule: value})) for steps, later in sim.schedule
+            )
     elif name in ("alpha", "gamma"):
         if getattr(learner, name) != value:
             learner.set_params(**{name: value})

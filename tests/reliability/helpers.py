@@ -7,11 +7,12 @@ import asyncio
 import json
 
 import numpy as np
+import pytest
 from ipycanvas import canvas as ipycanvas_canvas
 
 import qwidget as qw
 from qwidget.engine.world import Cell
-from qwidget.widget import panels
+from qwidget.widget import beyond, panels
 from qwidget.widget.controls import TRAIT_CONTROLS
 
 SLIDERS = ("alpha", "gamma", "epsilon", "speed", "epsilon_decay", "epsilon_min", "slip")
@@ -165,6 +166,17 @@ def check_widget(
         name == w.edit_tool for name in w._ui.tools
     ]
     assert w._ui.run.description == ("⏸ Pause" if w.running else "▶ Run")
+    # The rules beyond one step: their parameters reach the learner, their sliders show then.
+    for name in beyond.uses(learner.method):
+        assert getattr(learner, name) == getattr(w, name), name
+    sliders = w._ui.rules
+    assert (sliders.row.layout.display == "none") == (not beyond.uses(learner.method))
+    for name in ("n_step", "lam", "planning_steps", "kappa") if controls else ():
+        slider, value = getattr(sliders, name), getattr(w, name)
+        low, high = slider.min, slider.max
+        if name == "kappa":  # a log slider: its ends are powers of its base
+            low, high = slider.base**low, slider.base**high
+        assert slider.value == pytest.approx(min(max(value, low), high)), name
 
     # At most one run loop, and it is the widget's own.
     if loop is not None:
@@ -200,11 +212,11 @@ def check_widget(
     assert w._ui.train.description == ("■ Stop" if on else "⚡ episodes")
     assert w._ui.run.disabled == w._ui.step.disabled == on
     assert w._ui.progress.layout.visibility == ("visible" if on else "hidden")
-    assert w.panels.stats.value == panels.stats_html(sim)
+    assert w.panels.stats.value == panels.stats_html(sim) + beyond.schedule_html(sim)
     assert w.panels.choice.value == panels.choice_html(sim.last, world)
-    assert w.panels.update.value == panels.update_html(sim.last, world)
+    assert w.panels.update.value == beyond.update_html(sim, world)
     assert w.panels.log.value == panels.log_html(sim.log, world=world)
     assert w.panels.hover.value == panels.hover_html(world, learner.q, hover, picture)
     assert w.panels.note.value == panels.note_html(picture)
-    assert w.panels.formula.value == panels.formula_html(learner.method)
+    assert w.panels.formula.value == beyond.formula_html(learner.method)
     assert w._curve_key == (w._generation, sim.episode)

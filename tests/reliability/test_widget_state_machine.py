@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import (
@@ -31,7 +32,7 @@ from hypothesis.stateful import (
 from traitlets import TraitError
 
 import qwidget as qw
-from qwidget.engine.agents import METHODS
+from qwidget.engine.agents import ALL_METHODS
 from qwidget.engine.world import PIT_MODES, Cell
 from qwidget.widget import running
 from qwidget.widget.controls import TOOLS
@@ -124,7 +125,7 @@ class WidgetMachine(RuleBasedStateMachine):
     @initialize(
         preset=st.sampled_from(qw.presets.names()),
         seed=st.one_of(st.none(), st.integers(0, 2**32)),
-        method=st.sampled_from(list(METHODS)),
+        method=st.sampled_from(list(ALL_METHODS)),
         speed=st.sampled_from(SPEEDS),
     )
     def make(self, preset, seed, method, speed) -> None:
@@ -229,10 +230,24 @@ class WidgetMachine(RuleBasedStateMachine):
         self.act(lambda: setattr(self.w._ui.pit_mode, "value", mode))
         assert self.w.world.pit == mode
 
-    @rule(method=st.sampled_from(list(METHODS)))
+    @rule(method=st.sampled_from(list(ALL_METHODS)))
     def choose_an_algorithm(self, method) -> None:
         self.act(lambda: setattr(self.w._ui.method, "value", method))
         assert self.w.simulation.learner.method == method
+
+    @rule(data=st.data())
+    def drag_a_rule_parameter(self, data) -> None:
+        """A slider of n-step Sarsa, Sarsa(λ) or Dyna, shown or not, to a value it offers."""
+        name = data.draw(st.sampled_from(["n_step", "lam", "planning_steps", "kappa"]))
+        slider = getattr(self.w._ui.rules, name)
+        if name in ("n_step", "planning_steps"):
+            value = data.draw(st.integers(slider.min, slider.max))
+        elif name == "kappa":
+            value = 10.0 ** data.draw(st.integers(-6, 0))
+        else:
+            value = data.draw(st.sampled_from([0.0, 0.5, 0.9, 1.0]))
+        self.act(lambda: setattr(slider, "value", value))
+        assert getattr(self.w, name) == pytest.approx(value)
 
     # The "before" values are read inside the action: a running loop may take a step in
     # the same turn of the event loop, before the click is handled.

@@ -370,7 +370,6 @@ def test_the_learning_curve_marks_the_episode_in_which_the_map_changed(maze):
         record = sim.step()
         if record.world_changed:
             changed_in = record.episode
-    w.render()
     assert beyond.change_episodes(sim) == (float(changed_in) - 0.5,)  # under way: after the last
     w.train(3)
     marks = beyond.change_episodes(sim)
@@ -417,3 +416,14 @@ def test_a_loaded_scheduled_run_is_still_its_preset(maze, tmp_path):
         assert "moved at step 1,000" in text(loaded.panels.stats.value)
     finally:
         loaded.close()
+
+
+def test_a_rule_changed_on_a_scheduled_world_holds_after_the_change(maze):
+    w = maze(preset="BlockingMaze", method="q-learning")
+    w.slip, w.pit_mode = 0.2, "restart"
+    sim = w.simulation
+    while sim.total_steps < 1000:
+        sim.step()
+    assert w.world is sim.schedule[1][1] and (w.world.slip, w.world.pit) == (0.2, "restart")
+    w.reset_all()
+    assert (w.world.slip, w.world.pit) == (0.2, "restart") and w.world == sim.schedule[0][1]
