@@ -12,15 +12,19 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import ipywidgets as widgets
 from traitlets import HasTraits
 
-from ..engine.agents import METHODS
+from ..engine.agents import ALL_METHODS
 from ..engine.world import PIT_MODES
 from .reward_editing import build_cell_reward, build_reward_fields
 from .running import serialized
 from .views import VIEWS
+
+if TYPE_CHECKING:  # built by the widget's beyond_widget module, which imports bind from here
+    from .beyond_widget import RuleSliders
 
 __all__ = [
     "Controls",
@@ -133,6 +137,7 @@ class Controls:
     evaluate: widgets.Button
     improve: widgets.Button
     dp_policy: widgets.Checkbox
+    rules: RuleSliders
     box: widgets.Box
     rewards: dict[str, widgets.FloatText] = field(default_factory=dict)
     cell_reward: widgets.FloatText | None = None
@@ -219,8 +224,11 @@ def bind(
     owner.observe(to_control, name)
 
 
-def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Controls:
-    """The controls with their default values; ``preset_options`` are (label, name) pairs."""
+def build_controls(
+    preset_options: list[tuple[str, str]], preset: str, rules: RuleSliders
+) -> Controls:
+    """The controls with their default values; ``preset_options`` are (label, name) pairs,
+    ``rules`` the sliders of the rules beyond one step (placed under α, γ and ε)."""
     dropdown = widgets.Dropdown(
         options=preset_options,
         value=preset,
@@ -230,7 +238,7 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
     )
     dropdown.add_class("qw-preset")
     method = widgets.Dropdown(
-        options=[(label, key) for key, label in METHODS.items()],
+        options=[(label, key) for key, label in ALL_METHODS.items()],
         value="q-learning",
         description="Algorithm",
         style={"description_width": "64px"},
@@ -319,7 +327,15 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
     training = _row(episodes, train, progress, gap="5px")
     view, numbers, sweep, evaluate, improve, dp_policy, planning = _view_controls()
     box = widgets.VBox(
-        [header, sliders, options, reward_row, planning, _row(edits, training, gap="14px")]
+        [
+            header,
+            sliders,
+            rules.row,
+            options,
+            reward_row,
+            planning,
+            _row(edits, training, gap="14px"),
+        ]
     )
     box.add_class("qw-controls")
     return Controls(
@@ -351,6 +367,7 @@ def build_controls(preset_options: list[tuple[str, str]], preset: str) -> Contro
         evaluate=evaluate,
         improve=improve,
         dp_policy=dp_policy,
+        rules=rules,
         box=box,
         rewards=rewards,
         cell_reward=cell_reward,

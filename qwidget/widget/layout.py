@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import ipywidgets as widgets
 
 from ..engine.simulation import Simulation
-from . import panels, scene, student_rules
+from . import beyond, panels, scene, student_rules
 from .canvas import CurvePainter, GridPainter
 from .scene import Picture
 
@@ -68,11 +68,15 @@ class Panels:
         if legend or key != self._legend:
             self._legend = key
             self.legend.value = panels.legend_html(picture.scale, picture)
-        self.formula.value = panels.formula_html(sim.learner.method)
-        self.stats.value = panels.stats_html(sim)
+        self.formula.value = beyond.formula_html(sim.learner.method)
+        self.stats.value = panels.stats_html(sim) + beyond.schedule_html(sim)
         self.choice.value = student_rules.choice_html(sim, world)
-        # With a student's rule, these also show the student's choice and new Q.
-        self.update.value = student_rules.update_html(sim, world)
+        # With a student's rule, these also show the student's choice and new Q; the rules
+        # beyond one step (which a student's function cannot drive) say what their step did.
+        if student_rules.involved(sim):
+            self.update.value = student_rules.update_html(sim, world)
+        else:
+            self.update.value = beyond.update_html(sim, world)
         self.log.value = student_rules.log_html(sim, world)
         self.hover.value = panels.hover_html(world, sim.learner.q, hover, picture)
         self.note.value = panels.note_html(picture)

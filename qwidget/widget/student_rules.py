@@ -199,6 +199,15 @@ def _problem_html(error: StudentCodeError) -> str:
     )
 
 
+def involved(sim: Simulation) -> bool:
+    """Whether the Q-update panel has the student's rule to show: a problem with their
+    function, a note on it, or a step it computed."""
+    learner = sim.learner
+    if getattr(learner, "problem", None) is not None or _NOTES.get(learner) is not None:
+        return True
+    return isinstance(getattr(sim.last, "update", None), StudentUpdate)
+
+
 def update_html(sim: Simulation, world: GridWorld | None = None) -> str:
     """The Q-update panel: the built-in rule's arithmetic, and beside it the student's new
     Q, marked when it differs; or the problem of the student's function."""
