@@ -40,7 +40,8 @@ def test_only_the_named_controls_show(gamma_only):
 
 
 def test_rows_and_labels_left_without_controls_are_hidden(gamma_only):
-    header, sliders, options, rewards, planning, bottom = gamma_only._ui.box.children
+    header, sliders, rules, options, rewards, planning, bottom = gamma_only._ui.box.children
+    assert not any(shows(slider) for slider in rules.children)  # Q-learning uses none of them
     assert shows(header) and shows(sliders)
     assert not shows(options) and not shows(rewards) and not shows(planning)
     assert not shows(bottom)  # the edit tools and Train: none of them asked for
@@ -48,7 +49,7 @@ def test_rows_and_labels_left_without_controls_are_hidden(gamma_only):
 
 def test_a_label_shows_while_one_of_its_controls_does():
     w = qw.QLearningWidget(controls=["pit_mode", "slip"])
-    row = w._ui.box.children[2].children
+    row = w._ui.box.children[3].children  # header, sliders, the rules' sliders, options
     labels = [c for c in row if isinstance(c, widgets.HTML) and "pits" in c.value]
     assert labels and shows(labels[0])
     w.controls = ["slip"]

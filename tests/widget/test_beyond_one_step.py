@@ -363,7 +363,10 @@ def test_the_learning_curve_marks_the_episode_in_which_the_map_changed(maze):
     w = maze(preset="BlockingMaze", method="dyna-q", planning_steps=5, alpha=0.5)
     painted = []
     paint = w.curve.paint
-    w.curve.paint = lambda rewards, marks=(): (painted.append(marks), paint(rewards, marks))
+    w.curve.paint = lambda rewards, look, marks=(): (
+        painted.append(marks),
+        paint(rewards, look, marks),
+    )
     sim = w.simulation
     changed_in = None
     while changed_in is None:
