@@ -202,11 +202,8 @@ class ComparisonWidget(widgets.VBox):
             self.preset = preset
             self.alpha, self.gamma, self.epsilon, self.speed = alpha, gamma, epsilon, speed
             self.decay_epsilon, self.epsilon_decay = decay_epsilon, epsilon_decay
-            self.epsilon_min, self.show_policy, self.idle_after = (
-                epsilon_min,
-                show_policy,
-                idle_after,
-            )
+            self.epsilon_min, self.show_policy = epsilon_min, show_policy
+            self.idle_after = idle_after
             if comparison is None:
                 world = world if world is not None else presets.load(self.preset)
                 limit = parameters.max_steps_of(self.preset) if max_steps is None else max_steps
