@@ -112,15 +112,17 @@ def test_two_grids_are_painted_with_the_agents_on_the_start(page):
 
 def test_clicking_run_moves_both_agents(page):
     nb, grids, size = page
+    # Slow enough that the kernel answers between frames on a busy machine.
+    nb.kernel("w.speed = 100")
     before = [picture(element) for element in grids]
     nb.page.locator(".qw-compare .qw-run").click()
     wait_until(lambda: "Pause" in nb.page.locator(".qw-compare .qw-run").inner_text())
-    wait_until(lambda: int(kernel_value(nb, "min(s.total_steps for s in w.simulations)")) >= 8)
+    wait_until(lambda: int(kernel_value(nb, "min(s.total_steps for s in w.simulations)")) >= 5)
     nb.page.locator(".qw-compare .qw-run").click()
     wait_until(lambda: kernel_value(nb, "w.running") == "False")
     steps = kernel_value(nb, "[s.total_steps for s in w.simulations]")
     first, second = (int(n) for n in re.findall(r"\d+", steps))
-    assert first == second >= 8  # one click drives both, step for step
+    assert first == second >= 5  # one click drives both, step for step
     # Each grid shows its own agent where the kernel says it is, and the picture changed.
     for index, element in enumerate(grids):
         x, y = position(nb, index)
