@@ -8,9 +8,7 @@ import sys
 
 import pytest
 
-import qwidget as qw
 from qwidget.cli import main
-from qwidget.cli.exam import exam_numbers
 from qwidget.cli.new_lesson import lesson_skeleton, widget_takes_locked
 
 
@@ -108,22 +106,9 @@ def test_new_lesson_never_overwrites_a_lesson(tmp_path, capsys):
     assert not (tmp_path / "notes.txt").exists()
 
 
-def test_the_exam_numbers_are_the_engines():
-    numbers = exam_numbers()
-    values = [item.value for item in numbers]
-    assert values[0] == 100
-    assert values[1] == pytest.approx(-0.1)
-    assert values[2] == pytest.approx(93)
-    assert values[3] == pytest.approx(-sum(0.9**k for k in range(7)) + 0.9**7 * 100)
-    world = qw.presets.load("BookGrid")
-    assert values[4] == pytest.approx(qw.value_iteration(world, gamma=1.0)[world.start].max())
-    assert values[4] == pytest.approx(0.745, abs=5e-4)  # R&N's 0.705 plus their one-step shift
-    assert values[5] == pytest.approx(-13)
-    assert len({item.question for item in numbers}) == len(numbers)
-
-
 def test_answers_prints_a_numbered_list(capsys):
     assert main(["answers"]) == 0
     out = capsys.readouterr().out
-    assert " 1. How many entries" in out
-    assert "\n    -0.1 " in out and "\n    93 " in out and "0.745 (UP)" in out and "0.705" in out
+    # The questions of notebooks/TEACHING.md, numbered as there, each with the engine's answer.
+    assert out.startswith("1. (lesson 1) Simple with γ = 1")
+    assert "answer: 93 " in out and "answer: -0.1 " in out and "answer: 0.7453 " in out

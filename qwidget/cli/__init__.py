@@ -103,9 +103,10 @@ def main(argv: list[str] | None = None) -> int:
             from .new_lesson import write_lesson
 
             return write_lesson(args.path, force=args.force)
-        from .exam import print_answers
+        from ..lessons.exam import answer_sheet
 
-        return print_answers()
+        print(answer_sheet())  # the teacher's guide's exam questions, answered by the engine
+        return 0
     except (ValueError, FileNotFoundError, FileExistsError) as error:
         print(f"python -m qwidget {args.command}: {error}", file=sys.stderr)
         return 2
