@@ -30,7 +30,8 @@ lessons: $(VENV)/.stamp-lab $(OVERRIDES)
 app: $(VENV)/.stamp-lab
 	$(BIN)/voila notebooks/app.ipynb
 
-# Lint, format check, unit/property/browser tests, then the lesson notebooks with nbval.
+# Lint, format check, unit/property/browser tests, the lesson notebooks with nbval, then the
+# engine and widget tests and the lessons again at the oldest versions the package claims.
 test: $(VENV)/.stamp-test $(OVERRIDES) chromium
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
