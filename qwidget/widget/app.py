@@ -157,7 +157,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming, Looks):
         self._ready = self._closed = False
         super().__init__(**kwargs)
         self._generation = 0
-        self._curve_key: tuple | None = None
+        self._curve_key: tuple[int, int] | None = None
         self._custom_world: GridWorld | None = None
         self._runner = Runner(
             step=lambda: self._simulation.step(),
@@ -531,7 +531,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming, Looks):
         self.painter.paint(GridView.of(sim, hover, self.show_policy, **shown))
         self.panels.fit(self.painter.canvas.width)
         self.panels.show(sim, hover, picture, legend=full)
-        key = (self._generation, sim.episode, look)
+        key = (self._generation, sim.episode)  # a new look repaints it all (full=True)
         if key != self._curve_key:
             self._curve_key = key
             self.curve.paint(sim.episode_rewards, look)
