@@ -170,7 +170,7 @@ class QLearningWidget(
         self._ready = self._closed = False
         super().__init__(**kwargs)
         self._generation = 0
-        self._curve_key: tuple | None = None
+        self._curve_key: tuple[int, int] | None = None
         self._custom_world: GridWorld | None = None
         self._runner = Runner(
             step=lambda: self._learn_step(),  # the student's rule, if any (student_rules)
@@ -548,7 +548,7 @@ class QLearningWidget(
         self.painter.paint(GridView.of(sim, hover, self.show_policy, **shown))
         self.panels.fit(self.painter.canvas.width)
         self.panels.show(sim, hover, picture, legend=full)
-        key = (self._generation, sim.episode, look)
+        key = (self._generation, sim.episode)  # a new look repaints it all (full=True)
         if key != self._curve_key:  # a scheduled map change is marked with its episode
             self._curve_key = key
             self.curve.paint(sim.episode_rewards, look, beyond.change_episodes(sim))
