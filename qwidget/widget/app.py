@@ -31,6 +31,7 @@ from .dp import DynamicProgramming, Planner
 from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
 from .parameters import CUSTOM, Learning
+from .reach import Reachable
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
 from .traits import Choice, Flag, Milliseconds, Seconds, UnitInterval, instance_of, refusing
@@ -41,7 +42,7 @@ __all__ = ["QLearningWidget"]
 METHOD_LABELS = {label: key for key, label in METHODS.items()}
 
 
-class QLearningWidget(widgets.VBox, DynamicProgramming):
+class QLearningWidget(widgets.VBox, DynamicProgramming, Reachable):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
     Parameters
@@ -206,6 +207,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         )
         self.add_class("qw-root")
         self._wire()
+        self._attach_reach()  # keyboard, screen readers, w.table(): reach.py
 
     def _wire(self) -> None:
         """Controls -> traits and methods; canvas events -> edits, hover and repaints."""
@@ -531,6 +533,7 @@ class QLearningWidget(widgets.VBox, DynamicProgramming):
         if key != self._curve_key:
             self._curve_key = key
             self.curve.paint(sim.episode_rewards)
+        self._announce()
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""

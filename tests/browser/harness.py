@@ -131,6 +131,13 @@ class LabServer:
     token: str
     process: subprocess.Popen
     log_path: Path
+    front_end: str = "lab"
+
+    def document_url(self, name: str) -> str:
+        """The URL that opens the notebook ``name`` in this server's front end."""
+        if self.front_end == "notebook":
+            return f"{self.url}/notebooks/{name}?token={self.token}"
+        return f"{self.url}/lab/tree/{name}?token={self.token}&reset"
 
     def api(self, method: str, path: str) -> object:
         """Call the server's REST API (``path`` like ``/api/sessions``); return decoded JSON."""
@@ -163,8 +170,16 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
+#: The front ends :func:`start_lab` can start: the module run, and its app's config class.
+FRONT_ENDS = {"lab": ("jupyterlab", "LabApp"), "notebook": ("notebook", "JupyterNotebookApp")}
+
+
 def start_lab(
-    root_dir: Path, state_dir: Path, overrides: dict = MAIN_SHELL_COMMS, timeout: float = 60
+    root_dir: Path,
+    state_dir: Path,
+    overrides: dict = MAIN_SHELL_COMMS,
+    timeout: float = 60,
+    front_end: str = "lab",
 ) -> LabServer:
     """Start JupyterLab on 127.0.0.1 serving ``root_dir``; wait until ``/api/status`` answers.
 
@@ -173,7 +188,11 @@ def start_lab(
     ``overrides`` are the server's default settings (its ``overrides.json``), written into a
     settings folder of its own: the virtualenv's, which ``make`` writes, is not read, so two
     servers can run with different defaults (``NO_TOASTS`` leaves JupyterLab's own).
+    ``front_end="notebook"`` starts Jupyter Notebook 7 instead of JupyterLab.
     """
+    if front_end not in FRONT_ENDS:
+        raise ValueError(f"front_end must be one of {sorted(FRONT_ENDS)}, got {front_end!r}")
+    module, app = FRONT_ENDS[front_end]
     port, token = _free_port(), secrets.token_hex(16)
     app_settings = state_dir / "app-settings"
     app_settings.mkdir(parents=True, exist_ok=True)
@@ -185,21 +204,25 @@ def start_lab(
         "JUPYTERLAB_SETTINGS_DIR": str(state_dir / "user-settings"),
     }
     command = [
-        sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root",
+        sys.executable, "-m", module, "--no-browser", "--allow-root",
         f"--IdentityProvider.token={token}",
         "--ServerApp.ip=127.0.0.1", f"--ServerApp.port={port}", "--ServerApp.port_retries=0",
         f"--ServerApp.root_dir={root_dir}",
-        f"--LabApp.workspaces_dir={state_dir / 'workspaces'}",
-        f"--LabApp.app_settings_dir={app_settings}",
-        "--LabApp.expose_app_in_browser=True", "--LabApp.news_url=None",
-        "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+        f"--{app}.workspaces_dir={state_dir / 'workspaces'}",
+        f"--{app}.app_settings_dir={app_settings}",
+        f"--{app}.expose_app_in_browser=True",
     ]  # fmt: skip
+    if front_end == "lab":
+        command += [
+            "--LabApp.news_url=None",
+            "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
+        ]
     log_path = state_dir / "server.log"
     with log_path.open("wb") as log:
         process = subprocess.Popen(
             command, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
         )
-    lab = LabServer(root_dir, f"http://127.0.0.1:{port}", token, process, log_path)
+    lab = LabServer(root_dir, f"http://127.0.0.1:{port}", token, process, log_path, front_end)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
@@ -239,8 +262,9 @@ class NotebookPage:
             self.console_errors.append(message.text)
 
     def open(self, timeout: float = 60) -> None:
-        """Load ``/lab/tree/NAME?reset`` and wait until the notebook's kernel is idle."""
-        self.page.goto(f"{self.lab.url}/lab/tree/{self.name}?token={self.lab.token}&reset")
+        """Load ``/lab/tree/NAME?reset`` (Notebook 7: ``/notebooks/NAME``) and wait until the
+        notebook's kernel is idle."""
+        self.page.goto(self.lab.document_url(self.name))
         self.wait_for_idle(timeout)
 
     def wait_for_idle(self, timeout: float = 60) -> None:
