@@ -230,6 +230,16 @@ class GridPainter:
         self.canvas.layout.height = f"{height}px"
         self.canvas.layout.min_width = f"{width}px"
 
+    def set_target(self, target: int) -> bool:
+        """Size the cells for a grid about ``target`` pixels wide from the next paint on
+        (which then repaints everything); a ``cell_size`` given by the user is kept. True if
+        the size changes."""
+        if self.cell_size is not None or target == self.target:
+            return False
+        self.target = target
+        self._shown = _Shown(size=(-1, -1))  # the next paint lays the grid out anew
+        return True
+
     @property
     def layers(self) -> dict[str, Canvas]:
         """The layers by name, bottom first."""

@@ -28,7 +28,9 @@ RIGHT_WIDTH = 468
 
 @dataclass
 class Panels:
-    """The text panels, and ``left``, the grid's column (as wide as the grid)."""
+    """The text panels, ``left``, the grid's column (as wide as the grid), ``right``, the
+    panels' column, and ``main``, the box holding both (:mod:`~qwidget.widget.fitting`
+    arranges them for the room the page gives)."""
 
     status: widgets.HTML
     note: widgets.HTML
@@ -40,6 +42,9 @@ class Panels:
     update: widgets.HTML
     log: widgets.HTML
     left: widgets.VBox
+    right: widgets.VBox | None = None
+    main: widgets.HBox | None = None
+    least: int = GRID_TARGET + 1  # the grid column's smallest width
     _legend: tuple | None = None  # what the legend shows: view, scale, undefined cells
 
     def say(self, message: str, warn: bool = False) -> None:
@@ -75,9 +80,9 @@ class Panels:
         self.note.value = panels.note_html(picture)
 
     def fit(self, grid_width: int) -> None:
-        """Make the grid's column as wide as the grid (at least GRID_TARGET): the legend wraps
+        """Make the grid's column as wide as the grid (at least ``least``): the legend wraps
         there."""
-        width = f"{max(GRID_TARGET + 1, grid_width)}px"
+        width = f"{max(self.least, grid_width)}px"
         if self.left.layout.width != width:
             self.left.layout.width = width
 
@@ -127,6 +132,7 @@ def arrange(
         [title, shown.status], layout=widgets.Layout(align_items="center", grid_gap="16px")
     )
     main = widgets.HBox([left, right], layout=widgets.Layout(grid_gap="14px", flex_flow="row wrap"))
+    shown.right, shown.main = right, main
     style = widgets.HTML(f"<style>{panels.CSS}</style>", layout=widgets.Layout(height="0px"))
     return shown, [style, top, controls, main, errors]
 

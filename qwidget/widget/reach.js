@@ -122,14 +122,21 @@ function render({ model, el }) {
     observer.observe(root, { childList: true, subtree: true });
     // The width the widget gets: the output area it sits in, not the widget itself.
     const area = root.parentElement || root;
-    sizes = new ResizeObserver(() => {
-      const width = Math.round(area.getBoundingClientRect().width);
-      if (width > 0 && width !== model.get("width")) {
-        model.set("width", width);
-        model.save_changes();
-      }
-    });
+    sizes = new ResizeObserver(measure);
     sizes.observe(area);
+    window.addEventListener("resize", measure);
+  };
+  // The room the widget has: its output area's width and the window's height.
+  const measure = () => {
+    const area = root && (root.parentElement || root);
+    if (!area) return;
+    const width = Math.round(area.getBoundingClientRect().width);
+    const height = Math.round(window.innerHeight);
+    if (width > 0 && (width !== model.get("width") || height !== model.get("height"))) {
+      model.set("width", width);
+      model.set("height", height);
+      model.save_changes();
+    }
   };
   watch();
   model.on("change:grid_label", labelGrid);
@@ -141,6 +148,7 @@ function render({ model, el }) {
     window.removeEventListener("keypress", onOther, true);
     observer.disconnect();
     if (sizes) sizes.disconnect();
+    window.removeEventListener("resize", measure);
   };
 }
 

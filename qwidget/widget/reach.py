@@ -24,7 +24,7 @@ from traitlets import Dict, Int, Unicode
 
 from ..engine.simulation import StepRecord
 from ..engine.world import MOVES, Action
-from . import announce
+from . import announce, fitting
 from .table import QTable, q_table
 
 __all__ = ["Reach", "Reachable", "TOOLTIPS", "NAMES", "describe_controls"]
@@ -95,8 +95,10 @@ class Reach(anywidget.AnyWidget):
     tips : dict
         CSS class of a control -> its tooltip, set on the control's own element (stock
         dropdowns and text boxes with a description show none).
-    width : int
-        The width in pixels the widget has on the page (set by the browser; 0 unknown).
+    width, height : int
+        The width in pixels of the output area the widget sits in, and the window's height
+        (set by the browser; 0 while unknown): :mod:`~qwidget.widget.fitting` fits the
+        widget into them.
     """
 
     _esm = Path(__file__).with_name("reach.js")
@@ -110,6 +112,7 @@ class Reach(anywidget.AnyWidget):
     names = Dict().tag(sync=True)
     tips = Dict().tag(sync=True)
     width = Int(0).tag(sync=True)
+    height = Int(0).tag(sync=True)
 
     def __init__(self, **kwargs) -> None:
         super().__init__(names=dict(NAMES), tips=dict(TOOLTIPS), **kwargs)
@@ -132,6 +135,7 @@ class Reachable:
         self._announced: StepRecord | None = None
         self._spoke_at = 0.0
         self._reach.on_msg(self._guard(self._on_reach_message))
+        self._reach.observe(self._guard(self._fit_room), names=["width", "height"])
         self.children = (*self.children, self._reach)
         return self._reach
 
@@ -150,6 +154,12 @@ class Reachable:
             f"4 actions (episode {sim.episode}, step {sim.step_in_episode})"
         )
         return q_table(sim.world, sim.learner.q, caption, digits)
+
+    def _fit_room(self, _change=None) -> None:
+        """Arrange grid and panels for the room the browser reported (see ``fitting``)."""
+        plan = fitting.arrangement(self._reach.width, self._reach.height)
+        if fitting.apply(plan, self.painter, self.panels, self._ui.tools.values()):
+            self.render(full=True)
 
     # -- what the browser sends -------------------------------------------------------------
 

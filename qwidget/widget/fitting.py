@@ -1,0 +1,114 @@
+"""Fit the widget into the room the page gives it: a 13-inch laptop, a projector, a zoom.
+
+The browser reports the width of the output area the widget sits in and the window's height
+(:class:`~qwidget.widget.reach.Reach` measures them); :func:`arrangement` turns them into a
+plan, and :func:`apply` carries it out on the widget's parts:
+
+- the panels stay beside the grid as long as the grid can keep at least ``SMALLEST_GRID``
+  pixels there; the grid shrinks (a smaller cell size) to make room, never grows past its
+  default;
+- with less room the panels go below the grid, and nothing is wider than the room;
+- on a short window the Q-update panel comes right after the action choice, above the
+  statistics, so Run, the grid and the arithmetic of the step fit on one screen;
+- on a narrow room the edit tools take the width of their labels, so the controls wrap into
+  fewer rows.
+
+:func:`arrangement` is pure, so the plan can be tested without a browser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .layout import GRID_TARGET, RIGHT_WIDTH
+
+__all__ = ["Arrangement", "arrangement", "apply"]
+
+#: The widget's padding on each side and the gap between grid and panels (widget.css, layout).
+PADDING, GAP = 14, 14
+#: Slack for borders and rounding: a row one pixel too wide wraps.
+SLACK = 8
+#: The smallest grid that keeps the panels beside it.
+SMALLEST_GRID = 300
+#: Below this window height the Q-update panel moves up (a laptop is 768 pixels high).
+SHORT_WINDOW = 900
+#: Below this room the edit tools shrink to their labels (one row of controls less).
+NARROW = 1000
+
+
+@dataclass(frozen=True)
+class Arrangement:
+    """Where things go.
+
+    Attributes
+    ----------
+    grid_target : int
+        The grid's width in pixels (its cells are sized to it).
+    beside : bool
+        The panels are beside the grid (False: below it).
+    panel_width : int
+        The panels' column width.
+    update_first : bool
+        The Q-update panel comes before the statistics.
+    narrow : bool
+        The edit tools are as wide as their labels.
+    """
+
+    grid_target: int = GRID_TARGET
+    beside: bool = True
+    panel_width: int = RIGHT_WIDTH
+    update_first: bool = False
+    narrow: bool = False
+
+
+def arrangement(width: int, height: int = 0) -> Arrangement:
+    """The plan for an output area ``width`` pixels wide in a window ``height`` pixels high.
+
+    Parameters
+    ----------
+    width, height : int
+        As the browser measured them; 0 means not known yet (the default plan).
+
+    Returns
+    -------
+    Arrangement
+    """
+    if width <= 0:
+        return Arrangement()
+    inner = width - 2 * PADDING - SLACK
+    short = 0 < height < SHORT_WINDOW
+    narrow = width < NARROW
+    beside_room = inner - GAP - RIGHT_WIDTH
+    if beside_room >= SMALLEST_GRID:
+        grid = min(GRID_TARGET, beside_room)
+        return Arrangement(grid, True, RIGHT_WIDTH, short or grid < GRID_TARGET, narrow)
+    room = max(inner, 200)
+    return Arrangement(min(GRID_TARGET, room), False, min(RIGHT_WIDTH, room), short, narrow)
+
+
+def apply(plan: Arrangement, painter, panels, tools) -> bool:
+    """Lay the widget's parts out by ``plan``; True if the grid's size changed (repaint all).
+
+    ``painter`` is the ``GridPainter``, ``panels`` the layout's ``Panels``, ``tools`` the
+    edit tools' buttons.
+    """
+    resized = painter.set_target(plan.grid_target)
+    panels.least = plan.grid_target + 1
+    right, main = panels.right, panels.main
+    width = f"{plan.panel_width}px"
+    if right.layout.width != width:
+        right.layout.width = right.layout.min_width = width
+    flow = "row wrap" if plan.beside else "column"
+    if main.layout.flex_flow != flow:
+        main.layout.flex_flow = flow
+    cards = [panels.stats, panels.choice, panels.update]
+    order = [panels.choice, panels.update, panels.stats] if plan.update_first else cards
+    rest = [child for child in right.children if child not in cards]
+    wanted = (*order, *rest)
+    if tuple(right.children) != wanted:
+        right.children = wanted
+    for button in tools:
+        tool_width = "auto" if plan.narrow else "84px"
+        if button.layout.width != tool_width:
+            button.layout.width = tool_width
+    return resized
