@@ -25,6 +25,7 @@ from traitlets import Dict, Int, Unicode
 from ..engine.simulation import StepRecord
 from ..engine.world import MOVES, Action
 from . import announce, fitting
+from .running import TRAINING
 from .table import QTable, q_table
 
 __all__ = ["Reach", "Reachable", "TOOLTIPS", "NAMES", "describe_controls"]
@@ -165,7 +166,9 @@ class Reachable:
 
     def _on_reach_message(self, _widget, content, _buffers) -> None:
         key = content.get("key") if isinstance(content, dict) else None
-        if key == "step":
+        if key in ("step", "run") and self._runner.state == TRAINING:
+            self._say("Training is running: wait for it, or press Stop.")  # as the buttons
+        elif key == "step":
             self._step_clicked()
         elif key == "run":
             self._toggle_run()

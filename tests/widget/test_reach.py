@@ -7,6 +7,7 @@ import pytest
 
 import qwidget as qw
 from qwidget.widget.reach import NAMES, TOOLTIPS
+from qwidget.widget.running import IDLE, TRAINING
 
 
 @pytest.fixture
@@ -107,3 +108,14 @@ def test_table_caption_says_where_the_learning_is(w):
     assert table.caption.startswith("Q table of Simple: 24 open states × 4 actions (episode 3")
     with pytest.raises(ValueError, match="digits"):
         w.table(digits=-1)
+
+
+def test_space_and_r_wait_while_training_runs_in_the_background(w):
+    w._runner._state = TRAINING  # as Train N sets it while its chunks run
+    try:
+        press(w, "step")
+        press(w, "run")
+        assert w.simulation.total_steps == 0 and not w.running
+        assert w._reach.announcement.startswith("Training is running")
+    finally:
+        w._runner._state = IDLE
