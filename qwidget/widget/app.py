@@ -35,6 +35,7 @@ from .errors import ErrorArea
 from .interaction import GridInput, edit_cell
 from .looks import Looks
 from .parameters import CUSTOM, METHOD_LABELS, Learning
+from .reach import Reachable
 from .running import IDLE_AFTER, RUNNING, TRAINING, Runner, entry, serialized
 from .scene import Picture
 from .snapshot import Snapshot
@@ -44,7 +45,7 @@ __all__ = ["QLearningWidget"]
 
 
 class QLearningWidget(
-    Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks, Exercise, RuleParameters
+    Snapshot, widgets.VBox, DynamicProgramming, Driving, Looks, Exercise, RuleParameters, Reachable
 ):
     """Tabular Q-learning in a gridworld, live: grid, Q triangles, heatmap and the arithmetic.
 
@@ -225,6 +226,7 @@ class QLearningWidget(
         self.add_class("qw-root")
         self._show_look()
         self._wire()
+        self._attach_reach()  # keyboard, screen readers, w.table(): reach.py
 
     def _wire(self) -> None:
         """Controls -> traits and methods; canvas events -> edits, hover and repaints."""
@@ -553,6 +555,7 @@ class QLearningWidget(
             self._curve_key = key
             self.curve.paint(sim.episode_rewards, look, beyond.change_episodes(sim))
         self._show_driving()
+        self._announce()
 
     def _picture(self) -> Picture:
         """What the grid shows now, in the chosen view."""

@@ -192,6 +192,7 @@ def start_lab(
     ``overrides`` are the server's default settings (its ``overrides.json``), written into a
     settings folder of its own: the virtualenv's, which ``make`` writes, is not read, so two
     servers can run with different defaults (``NO_TOASTS`` leaves JupyterLab's own).
+    ``front_end="notebook"`` starts Jupyter Notebook 7 instead of JupyterLab.
     """
     if app not in FRONT_ENDS:
         raise ValueError(f"app must be one of {', '.join(FRONT_ENDS)}, got {app!r}")
