@@ -174,7 +174,7 @@ class Reachable:
             self._toggle_run()
         elif key in ACTIONS:
             if getattr(self, "manual", False):
-                self._drive(key)
+                self._drive_agent(key)
             else:
                 self._move_cursor(key)
         elif key == "apply":
@@ -184,7 +184,7 @@ class Reachable:
             self._mouse.hover = None
             self.render()
 
-    def _drive(self, name: str) -> None:
+    def _drive_agent(self, name: str) -> None:
         """Manual play: the arrow moves the agent (``w.move``, where the widget has it)."""
         move = getattr(self, "move", None)
         if move is not None:
