@@ -18,12 +18,32 @@ from nbconvert.preprocessors import ExecutePreprocessor
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _coalesced(outputs: list) -> list:
+    """Consecutive prints to the same stream as one output: how the kernel chunks them depends
+    on timing, and nbval joins them anyway, so a re-run then changes nothing."""
+    joined: list = []
+    for output in outputs:
+        last = joined[-1] if joined else None
+        if (
+            output.output_type == "stream"
+            and last is not None
+            and last.output_type == "stream"
+            and last.name == output.name
+        ):
+            last.text = "".join(last.text) + "".join(output.text)
+        else:
+            joined.append(output)
+    return joined
+
+
 def store(path: Path) -> None:
     notebook = nbformat.read(path, as_version=4)
     runner = ExecutePreprocessor(timeout=600, kernel_name="python3", store_widget_state=False)
     runner.preprocess(notebook, {"metadata": {"path": str(path.parent)}})
     for cell in notebook.cells:
         cell.metadata.pop("execution", None)
+        if cell.cell_type == "code":
+            cell.outputs = _coalesced(cell.outputs)
     notebook.metadata.pop("widgets", None)
     # The kernel adds its version details; keep only what every lesson has always said.
     notebook.metadata["language_info"] = {"name": "python"}
