@@ -8,8 +8,9 @@ plan, and :func:`apply` carries it out on the widget's parts:
   pixels there; the grid shrinks (a smaller cell size) to make room, never grows past its
   default;
 - with less room the panels go below the grid, and nothing is wider than the room;
-- on a short window the Q-update panel comes right after the action choice, above the
-  statistics, so Run, the grid and the arithmetic of the step fit on one screen;
+- on a short window the grid is also kept to the height left under the controls, and the
+  Q-update panel comes first, above the action choice and the statistics, so Run, the grid
+  and the arithmetic of the step fit on one screen;
 - on a narrow room the edit tools take the width of their labels, so the controls wrap into
   fewer rows.
 
@@ -34,6 +35,11 @@ SMALLEST_GRID = 300
 SHORT_WINDOW = 900
 #: Below this room the edit tools shrink to their labels (one row of controls less).
 NARROW = 1000
+#: On a short window, the height the controls above the grid and the page's own bars take:
+#: the grid gets the rest, so Run, the whole grid and the panels fit on one screen.
+ABOVE_GRID = 400
+#: The smallest grid a short window shrinks it to.
+SHORTEST_GRID = 240
 
 
 @dataclass(frozen=True)
@@ -49,7 +55,7 @@ class Arrangement:
     panel_width : int
         The panels' column width.
     update_first : bool
-        The Q-update panel comes before the statistics.
+        The Q-update panel comes first, before the action choice and the statistics.
     narrow : bool
         The edit tools are as wide as their labels.
     """
@@ -79,11 +85,12 @@ def arrangement(width: int, height: int = 0) -> Arrangement:
     short = 0 < height < SHORT_WINDOW
     narrow = width < NARROW
     beside_room = inner - GAP - RIGHT_WIDTH
+    tall = max(SHORTEST_GRID, height - ABOVE_GRID) if short else GRID_TARGET
     if beside_room >= SMALLEST_GRID:
-        grid = min(GRID_TARGET, beside_room)
+        grid = min(GRID_TARGET, beside_room, tall)
         return Arrangement(grid, True, RIGHT_WIDTH, short or grid < GRID_TARGET, narrow)
     room = max(inner, 200)
-    return Arrangement(min(GRID_TARGET, room), False, min(RIGHT_WIDTH, room), short, narrow)
+    return Arrangement(min(GRID_TARGET, room, tall), False, min(RIGHT_WIDTH, room), short, narrow)
 
 
 def apply(plan: Arrangement, painter, panels, tools) -> bool:
@@ -102,7 +109,7 @@ def apply(plan: Arrangement, painter, panels, tools) -> bool:
     if main.layout.flex_flow != flow:
         main.layout.flex_flow = flow
     cards = [panels.stats, panels.choice, panels.update]
-    order = [panels.choice, panels.update, panels.stats] if plan.update_first else cards
+    order = [panels.update, panels.choice, panels.stats] if plan.update_first else cards
     rest = [child for child in right.children if child not in cards]
     wanted = (*order, *rest)
     if tuple(right.children) != wanted:

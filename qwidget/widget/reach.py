@@ -63,6 +63,22 @@ NAMES = {
     "qw-epsilon-min": "ε floor",
     "qw-slip": "Slip chance",
     "qw-view": "View",
+    "qw-n-step": "n-step Sarsa's n",
+    "qw-lambda": "Trace decay λ",
+    "qw-planning-steps": "Planning steps per real step",
+    "qw-kappa": "Dyna-Q+ exploration bonus κ",
+    "qw-timeline": "Timeline: the steps of this episode",
+    "qw-cell-reward": "Reward of the cell the Reward tool sets",
+    **{
+        f"qw-reward-{name}": f"Reward for {label}"
+        for name, label in (
+            ("step", "a step"),
+            ("wall", "a bump into a wall"),
+            ("pit", "a pit"),
+            ("goal", "the goal"),
+            ("noise", "noise σ"),
+        )
+    },
 }
 #: The keys reach.js sends: the four actions move the cursor (or the agent).
 ACTIONS = tuple(action.name for action in Action)

@@ -37,7 +37,7 @@ def test_the_widget_follows_the_room_it_is_given():
     size = w.painter.grid.cell_size
     assert size * 5 <= arrangement(934, 768).grid_target and size < 88
     assert w.panels.main.layout.flex_flow == "row wrap"
-    assert w.panels.right.children[:3] == (w.panels.choice, w.panels.update, w.panels.stats)
+    assert w.panels.right.children[:3] == (w.panels.update, w.panels.choice, w.panels.stats)
     assert w.painter.cell_at(size * 4.5, size * 0.5) == (4, 0)  # clicks follow the new size
     w._reach.width = 600
     assert w.panels.main.layout.flex_flow == "column"
