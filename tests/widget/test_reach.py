@@ -77,7 +77,7 @@ def test_the_grid_label_names_the_keys_and_the_edit_tool(w):
 
 def test_every_named_control_exists_and_has_a_tooltip(w):
     classes = {}
-    stack = [w._ui.box]
+    stack = [w._ui.box, w._drive.box]  # the controls, and Back, the timeline and Manual
     while stack:
         widget = stack.pop()
         stack.extend(getattr(widget, "children", ()))
