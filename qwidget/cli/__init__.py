@@ -76,11 +76,17 @@ def parser() -> argparse.ArgumentParser:
     new_lesson.add_argument("path", metavar="PATH", help="the notebook to write (.ipynb)")
     new_lesson.add_argument("--force", action="store_true", help="overwrite PATH if it exists")
 
-    commands.add_parser(
+    answers = commands.add_parser(
         "answers",
         help="print exam-style numbers computed by the engine (for the teacher's guide)",
         description="Print numbers a teacher can ask for in an exam, each computed by the "
-        "engine as this command runs.",
+        "engine as this command runs; with --student, that student's answers to the lessons' "
+        "closing checks instead.",
+    )
+    answers.add_argument(
+        "--student",
+        metavar="ID",
+        help="the id a student passed to lessons.variant(...): print their closing-check answers",
     )
     return top
 
@@ -103,6 +109,11 @@ def main(argv: list[str] | None = None) -> int:
             from .new_lesson import write_lesson
 
             return write_lesson(args.path, force=args.force)
+        if args.student is not None:
+            from ..lessons.quizzes import answer_key
+
+            print(answer_key(args.student))  # the closing checks with this student's numbers
+            return 0
         from ..lessons.exam import answer_sheet
 
         print(answer_sheet())  # the teacher's guide's exam questions, answered by the engine

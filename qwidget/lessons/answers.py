@@ -14,6 +14,7 @@ below, one ``_add(...)`` call each, in the section of their lesson.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import types
@@ -24,7 +25,7 @@ import numpy as np
 
 from .. import engine as _engine  # the answers are computed by the engine itself
 
-__all__ = ["EXERCISES", "Exercise", "check", "confirm", "exercise", "is_right"]
+__all__ = ["EXERCISES", "Exercise", "ask", "check", "confirm", "exercise", "is_right"]
 
 UNANSWERED = "✏️  Replace ... with your answer, then run the cell again."
 LOCKED = "🔒 Check your answer above first; this cell then shows the engine's own working."
@@ -50,6 +51,14 @@ class Exercise:
         For numbers: how far off an answer may be.
     builtin : bool
         True for the package's own exercises, which cannot be replaced.
+    question : str
+        For an exercise with each student's numbers (a lesson's closing check, see
+        :mod:`~qwidget.lessons.quizzes`): the question, printed by ``ask``. Empty otherwise.
+    numbers : callable or None
+        For such an exercise: the function of a :class:`~qwidget.lessons.Variant` that gives
+        the numbers the texts quote, ``"answer"`` among them; ``expected`` is then unused, and
+        ``question``, ``hint``, ``worked`` and ``explanation`` are templates filled with those
+        numbers and the variant's (``{alpha}``, ``{gamma}``, ``{step}``, ...).
     """
 
     name: str
@@ -59,6 +68,13 @@ class Exercise:
     explanation: str = field(default="", repr=False)
     tolerance: float = 1e-6
     builtin: bool = False
+    question: str = field(default="", repr=False)
+    numbers: Callable[..., dict] | None = field(default=None, repr=False)
+
+    @property
+    def varies(self) -> bool:
+        """Whether each student has their own numbers (``check(..., variant=me)``)."""
+        return self.numbers is not None
 
 
 _REGISTRY: dict[str, Exercise] = {}
@@ -199,16 +215,96 @@ def _add(name: str, expected, hint: str, worked: str, explanation: str, toleranc
     _REGISTRY[name] = _build(name, expected, hint, worked, explanation, tolerance, builtin=True)
 
 
+def _add_varying(
+    name: str, numbers, question: str, hint: str, worked: str, explanation: str, tolerance
+) -> Exercise:
+    """Register one of the package's exercises with each student's numbers (see ``quizzes``)."""
+    if name in _REGISTRY:
+        raise ValueError(f"exercise {name!r} is defined twice")
+    if not callable(numbers):
+        raise ValueError(f"numbers must be a function of a variant, got {numbers!r}")
+    record = _build(name, 0, hint, worked, explanation, tolerance, builtin=True)
+    record = dataclasses.replace(record, question=_text("question", question), numbers=numbers)
+    _REGISTRY[name] = record
+    return record
+
+
 def _exercise(name: str) -> Exercise:
     if not isinstance(name, str) or name not in _REGISTRY:
         raise ValueError(f"unknown exercise {name!r}; the exercises are: {', '.join(_REGISTRY)}")
     return _REGISTRY[name]
 
 
-def _solution(name: str):
-    """The expected answer of exercise ``name``: for the tests, not for the lessons."""
+def _fields(exercise_: Exercise, variant) -> dict:
+    """The numbers an exercise with per-student numbers quotes, for ``variant`` (None: the
+    lesson's own)."""
+    from .variants import variant as lesson_variant  # variants imports the engine only
+
+    if variant is None:
+        variant = lesson_variant()
+    elif not hasattr(variant, "rewards") or not hasattr(variant, "alpha"):
+        raise ValueError(
+            f"variant must be what lessons.variant(...) returns, got {variant!r}; "
+            'e.g. me = lessons.variant("your id")'
+        )
+    rewards = variant.rewards
+    fields = dict(
+        who=variant.label,
+        alpha=variant.alpha,
+        gamma=variant.gamma,
+        epsilon=variant.epsilon,
+        step=rewards.step,
+        wall=rewards.wall,
+        pit=rewards.pit,
+        goal=rewards.goal,
+        preset=variant.preset,
+        cliff_width=variant.cliff_width,
+    )
+    fields.update(exercise_.numbers(variant))
+    return fields
+
+
+def _solution(name: str, variant=None):
+    """The expected answer of exercise ``name`` (for ``variant``, if its numbers vary): for the
+    tests and the teacher's answer sheet, not for the lessons."""
     exercise_ = _exercise(name)
+    if exercise_.varies:
+        return _checked_answer(name, _fields(exercise_, variant)["answer"])
+    if variant is not None:
+        raise ValueError(
+            f"exercise {name!r} has the same numbers for every student: call it without variant="
+        )
     return _checked_answer(name, exercise_.expected())
+
+
+def _say(exercise_: Exercise, text: str, variant) -> str:
+    """``text`` with the exercise's numbers filled in, if they vary by student."""
+    return text.format(**_fields(exercise_, variant)) if exercise_.varies else text
+
+
+def ask(name: str, variant=None) -> None:
+    """Print the question of a lesson's closing check, with the student's own numbers.
+
+    Parameters
+    ----------
+    name : str
+        The check, e.g. ``"check-update-rule"``.
+    variant : Variant, optional
+        ``lessons.variant("your id")``; without it, the lesson's own numbers.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is no exercise with per-student numbers.
+    """
+    exercise_ = _exercise(name)
+    if not exercise_.varies:
+        raise ValueError(
+            f"exercise {name!r} has no question to ask: its question is in the lesson's text"
+        )
+    fields = _fields(exercise_, variant)
+    print(f"With {fields['who']}:")
+    print(exercise_.question.format(**fields))
 
 
 def _matches(answer, expected, tolerance: float) -> bool:
@@ -225,7 +321,7 @@ def _matches(answer, expected, tolerance: float) -> bool:
     return any(words == option.strip().lower() for option in accepted)
 
 
-def check(name: str, answer) -> None:
+def check(name: str, answer, *, variant=None) -> None:
     """Say whether ``answer`` is right for exercise ``name``, without revealing it if not.
 
     Prints one verdict: the explanation after a right answer; after a wrong one the nudge the
@@ -233,31 +329,39 @@ def check(name: str, answer) -> None:
     exercise for as long as the kernel runs). With the placeholder ``...`` it only asks for an
     answer. It returns nothing, so a cell shows the verdict alone.
 
+    A lesson's closing check has each student's own numbers: pass the student's
+    ``variant=lessons.variant("id")`` (the same one ``ask`` printed the question for); the
+    hint and the worked reasoning then quote those numbers.
+
     Raises
     ------
     ValueError
-        If there is no exercise called ``name``, or its expected answer is not of a kind
-        that can be checked.
+        If there is no exercise called ``name``, its expected answer is not of a kind
+        that can be checked, or a ``variant`` is given to an exercise whose numbers are the
+        same for everyone.
     """
     exercise_ = _exercise(name)
+    expected = _solution(name, variant)
     if answer is ...:
         print(UNANSWERED)
         return
-    if _matches(answer, _solution(name), exercise_.tolerance):
+    if _matches(answer, expected, exercise_.tolerance):
         _SOLVED.add(exercise_.name)
-        print(f"✅ Right! {exercise_.explanation}".rstrip())
+        print(f"✅ Right! {_say(exercise_, exercise_.explanation, variant)}".rstrip())
         return
     _WRONG[exercise_.name] = _WRONG.get(exercise_.name, 0) + 1
     if _WRONG[exercise_.name] == 1:
-        print(f"❌ Not yet ({answer!r}). Hint: {exercise_.hint}")
+        print(f"❌ Not yet ({answer!r}). Hint: {_say(exercise_, exercise_.hint, variant)}")
     else:
-        print(f"❌ Not yet ({answer!r}). Worked reasoning: {exercise_.worked}")
+        worked = _say(exercise_, exercise_.worked, variant)
+        print(f"❌ Not yet ({answer!r}). Worked reasoning: {worked}")
 
 
-def is_right(name: str, answer) -> bool:
+def is_right(name: str, answer, *, variant=None) -> bool:
     """Whether ``answer`` is right for exercise ``name``: ``check`` without printing or counting."""
     exercise_ = _exercise(name)
-    return answer is not ... and _matches(answer, _solution(name), exercise_.tolerance)
+    expected = _solution(name, variant)
+    return answer is not ... and _matches(answer, expected, exercise_.tolerance)
 
 
 def confirm(name: str) -> bool:

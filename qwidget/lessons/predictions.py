@@ -230,6 +230,14 @@ def reveal(name: str) -> None:
 
 # -- The package's own questions, by lesson ---------------------------------------------------
 
+# -- Lessons 0-5 ------------------------------------------------------------------------------
+
+
+# -- Lessons 6-9 ------------------------------------------------------------------------------
+
+
+# -- Lessons 11-16 ----------------------------------------------------------------------------
+
 _add(
     "walk-td-or-mc",
     "On the random walk, both methods learn from the same 100 episodes with the same step size "

@@ -34,7 +34,8 @@ PINNED = {
     "truncated-target": 17,
 }
 
-BUILTIN = sorted(name for name, ex in lessons.EXERCISES.items() if ex.builtin)
+# The lessons' closing checks, with each student's numbers, are pinned in test_closing_checks.py.
+BUILTIN = sorted(name for name, ex in lessons.EXERCISES.items() if ex.builtin and not ex.varies)
 
 
 @pytest.fixture(autouse=True)

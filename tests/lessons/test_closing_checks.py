@@ -1,0 +1,134 @@
+"""Each lesson's closing check: the question quotes the student's own numbers, the grader
+checks against them, the help speaks in them, and the lesson ends with it."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from qwidget import lessons
+from qwidget.cli import main
+from qwidget.lessons import answers, quizzes
+
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
+
+# Each check's answer with the lesson's own numbers and with student "s1234", worked by hand
+# from the numbers its question prints: a change that moves a number must show up here.
+PINNED = {
+    # -3 + 0.1 × (-1 + 0.9 × 8 - (-3)); 4 + 0.2 × (-2 + 0.95 × 15 - 4)
+    "check-update-rule": (-2.08, 5.65),
+    # ε 0.3 over 7 steps: 1 - 0.7^7; the student's ε 0.3 over 6 steps: 1 - 0.7^6
+    "check-exploration": (1 - 0.7**7, 1 - 0.7**6),
+}
+
+# The lessons that end with a check of their own; 10 ends with its graders and 14 with the
+# design questions, both graded too.
+WITHOUT_CLOSING_CHECK = {"10", "14"}
+
+IDS = [f"student{n}" for n in range(60)]
+
+
+@pytest.fixture(autouse=True)
+def fresh_session():
+    answers._forget()
+    yield
+    answers._forget()
+
+
+def lesson_numbers():
+    return sorted(path.name[:2] for path in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+
+
+def test_every_check_is_pinned():
+    assert set(PINNED) == set(quizzes.CLOSING_CHECKS.values())
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_the_pinned_answers(name):
+    own, student = PINNED[name]
+    assert answers._solution(name) == pytest.approx(own, abs=1e-9)
+    assert answers._solution(name, lessons.variant("s1234")) == pytest.approx(student, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_students_get_their_own_numbers(name):
+    """Copying a neighbour's answer fails for most pairs of students."""
+    own = answers._solution(name)
+    others = [answers._solution(name, lessons.variant(i)) for i in IDS]
+    assert sum(abs(other - own) > 1e-6 for other in others) >= 0.75 * len(IDS)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_each_student_is_graded_against_their_own_numbers(name, capsys):
+    me, neighbour = lessons.variant("s1234"), lessons.variant("s9999")
+    mine = answers._solution(name, me)
+    assert mine != pytest.approx(answers._solution(name, neighbour))
+    lessons.check(name, mine, variant=me)
+    assert capsys.readouterr().out.startswith("✅ Right!")
+    lessons.check(name, mine, variant=neighbour)
+    assert capsys.readouterr().out.startswith("❌ Not yet")
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_question_and_help_quote_the_students_numbers(name, capsys):
+    for student in IDS[:20]:
+        me = lessons.variant(student)
+        answers._forget()
+        lessons.ask(name, me)
+        question = capsys.readouterr().out
+        assert f"student {student!r}" in question
+        assert (
+            f"{me.gamma:g}" in question
+            or f"{me.alpha:g}" in question
+            or (f"{me.epsilon:g}" in question)
+        )
+        for _ in range(2):  # the hint, then the worked reasoning
+            lessons.check(name, 1e6, variant=me)
+        helped = capsys.readouterr().out
+        assert "{" not in helped and "}" not in helped
+        shown = re.escape(f"{answers._solution(name, me):.4g}")
+        given_away = re.search(rf"(?<![\d.]){shown}(?![\d])", question + helped)
+        assert given_away is None, "the answer must not be given away"
+
+
+def test_ask_and_variant_refuse_what_they_cannot_do(capsys):
+    with pytest.raises(ValueError, match="no question to ask"):
+        lessons.ask("q-table-size")
+    with pytest.raises(ValueError, match="same numbers for every student"):
+        lessons.check("q-table-size", 192, variant=lessons.variant("s1"))
+    with pytest.raises(ValueError, match="lessons.variant"):
+        lessons.check("check-update-rule", 1.0, variant="s1")
+    assert capsys.readouterr().out == ""
+
+
+def test_the_teacher_prints_a_students_answers(capsys):
+    assert main(["answers", "--student", "s1234"]) == 0
+    out = capsys.readouterr().out
+    assert "student 's1234'" in out
+    for name in quizzes.CLOSING_CHECKS.values():
+        assert name in out
+    assert f"{answers._solution('check-update-rule', lessons.variant('s1234')):.4g}" in out
+
+
+def code_cells(path):
+    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+    return [cell for cell in cells if cell["cell_type"] == "code"]
+
+
+@pytest.mark.parametrize("lesson", lesson_numbers())
+def test_the_lesson_ends_with_its_check(lesson):
+    if lesson in WITHOUT_CLOSING_CHECK:
+        assert lesson not in quizzes.CLOSING_CHECKS
+        return
+    assert lesson in quizzes.CLOSING_CHECKS, f"lesson {lesson} has no closing check"
+    name = quizzes.CLOSING_CHECKS[lesson]
+    (path,) = NOTEBOOKS.glob(f"{lesson}_*.ipynb")
+    last = "".join("".join(cell["source"]) for cell in code_cells(path)[-3:])
+    assert f'lessons.ask("{name}", me)' in last
+    assert f'lessons.check("{name}", answer, variant=me)' in last
+    outputs = "".join(
+        "".join(out.get("text", "")) for cell in code_cells(path)[-3:] for out in cell["outputs"]
+    )
+    assert "the lesson's own numbers" in outputs
+    assert "✏️" in outputs  # the stored notebook asks; it never answers
