@@ -21,6 +21,9 @@ carries on.
 ``epsilon_greedy(fn)``         ``fn(q_row, epsilon, rng) -> action``
 ``value_iteration(fn)``        ``fn(world, gamma) -> ndarray (n_states, 4)``
 ``greedy_policy(fn)``          ``fn(q_row) -> set of best actions``
+``td_prediction(fn)``          ``fn(v, s, r, s_next, terminated, alpha, gamma)`` -> new V(s)
+``n_step_return(fn)``          ``fn(rewards, bootstrap, gamma, terminated)`` -> G
+``policy_evaluation(fn)``      ``fn(world, policy, gamma) -> Q^π`` (policy: an action per state)
 ``design(name, answer)``       ``answer = {"step": ..., "gamma": ..., "slip": ...}`` (the cliff's
                                questions and CS188's discount grid's, ``DISCOUNT_QUESTIONS``)
 =============================  ==============================================================
@@ -37,6 +40,7 @@ from .grading.design import QUESTIONS, grade_design
 from .grading.discount import DISCOUNT_QUESTIONS, grade_discount
 from .grading.planning import grade_value_iteration
 from .grading.report import Failure, Grade, finish
+from .grading.targets import grade_n_step_return, grade_policy_evaluation, grade_td_prediction
 from .grading.training import Plan, Training, plan_with, train_with
 from .grading.updates import grade_update
 from .variants import Variant
@@ -53,9 +57,12 @@ __all__ = [
     "epsilon_greedy",
     "expected_sarsa_update",
     "greedy_policy",
+    "n_step_return",
+    "policy_evaluation",
     "plan_with",
     "q_update",
     "sarsa_update",
+    "td_prediction",
     "train_with",
     "value_iteration",
 ]
@@ -149,6 +156,39 @@ def greedy_policy(fn, points: float | None = None, *, variant: Variant | None = 
     raises as for :func:`q_update`.
     """
     grade = grade_greedy_policy(fn, "greedy_policy", _checked(fn, variant))
+    return finish(grade, points)
+
+
+def td_prediction(fn, points: float | None = None, *, variant: Variant | None = None):
+    """Grade TD(0)'s update of a state value ``fn(v, s, r, s_next, terminated, alpha, gamma)``.
+
+    ``v`` is a copy of the value table (one number per state); the function returns the new
+    V(s), writes it into ``v[s]``, or both: V(s) + α [R + γ V(s') - V(s)], with the target R
+    alone when ``terminated``. Parameters, returns and raises as for :func:`q_update`.
+    """
+    grade = grade_td_prediction(fn, "td_prediction", _checked(fn, variant))
+    return finish(grade, points)
+
+
+def n_step_return(fn, points: float | None = None, *, variant: Variant | None = None):
+    """Grade the n-step return ``fn(rewards, bootstrap, gamma, terminated) -> G``.
+
+    ``rewards`` lists R_{t+1} ... R_{t+n}; ``bootstrap`` is the estimate of the state reached
+    after them, which counts (weighted by γ^n) only when the episode has not ``terminated``.
+    Parameters, returns and raises as for :func:`q_update`.
+    """
+    grade = grade_n_step_return(fn, "n_step_return", _checked(fn, variant))
+    return finish(grade, points)
+
+
+def policy_evaluation(fn, points: float | None = None, *, variant: Variant | None = None):
+    """Grade policy evaluation ``fn(world, policy, gamma) -> Q^π`` (shape ``(n_states, 4)``).
+
+    ``policy`` is an array with one action per state; the function reads the model through
+    ``world.outcomes(s, a)`` and must match ``qw.evaluate_policy`` within 10⁻³ on every state
+    the agent can stand on. Parameters, returns and raises as for :func:`q_update`.
+    """
+    grade = grade_policy_evaluation(fn, "policy_evaluation", _checked(fn, variant))
     return finish(grade, points)
 
 
