@@ -28,6 +28,8 @@ import zlib
 
 import numpy as np
 
+from .. import engine as _engine
+from ..engine.world import Rewards
 from .answers import _add_varying, _solution
 from .variants import Variant, variant
 
@@ -109,6 +111,206 @@ _check(
     "target = {step:g} + {gamma:g} × {best_next:g} = {target:.4g}; the new Q(s, a) is "
     "old + α × (target − old), with old = {old:g} and α = {alpha:g}.",
     "Q moved {alpha:g} of the way from {old:g} towards the target {target:.4g}.",
+)
+
+
+def _moves_to_goal(world) -> np.ndarray:
+    """The fewest moves from each cell to a goal that enter no pit: value iteration with γ = 1
+    on a copy of ``world`` where every move costs 1 and a pit far more."""
+    costs = Rewards(step=-1.0, wall=-1.0, pit=-1e6, goal=-1.0)
+    return -_engine.value_iteration(world.replace(rewards=costs), gamma=1.0).max(axis=1)
+
+
+def _marked(world, state: int) -> str:
+    """The text map of ``world`` with the cell ``state`` written as ``*``."""
+    x, y = world.position(state)
+    rows = str(world).splitlines()
+    rows[y] = rows[y][:x] + "*" + rows[y][x + 1 :]
+    return "\n".join(rows)
+
+
+def _far_cell(v: Variant, name: str, fewest: int, most: int) -> tuple:
+    """A cell of the student's map, not the start, ``fewest`` to ``most`` moves from the goal,
+    drawn for question ``name``; with the world and every cell's moves to the goal."""
+    world = v.world()
+    moves = _moves_to_goal(world)
+    cells = [
+        s
+        for s in range(world.n_states)
+        if world.is_open(s)
+        and not world.is_terminal(s)
+        and s != world.start
+        and fewest <= moves[s] <= most
+    ]
+    return world, moves, cells[int(_draws(v, name).integers(len(cells)))]
+
+
+def _welcome_route(v: Variant) -> dict:
+    world, moves, cell = _far_cell(v, "check-welcome-route", 5, 99)
+    x, y = world.position(cell)
+    (goal,) = np.flatnonzero(world.goal)
+    gx, gy = world.position(int(goal))
+    return dict(
+        x=x,
+        y=y,
+        map=_marked(world, cell),
+        dx=abs(gx - x),
+        dy=abs(gy - y),
+        answer=int(round(moves[cell])),
+    )
+
+
+_check(
+    "check-welcome-route",
+    "00",
+    _welcome_route,
+    "Your map is {preset} (S the start, G the goal, # a wall, X a pit, * your cell):\n\n{map}"
+    "\n\nThe agent stands on the cell marked *, at ({x}, {y}) (x counts columns from the left, "
+    "y rows from the top, both from 0). What is the smallest number of moves from there to "
+    "the goal? Walls have to be walked round, and a pit would end the episode, so the route "
+    "goes round pits too.",
+    "Count on the printed map, one cell up, down, left or right per move, and look for the "
+    "way round anything that stands between the * and the G.",
+    "From ({x}, {y}) to the goal, x has to change by {dx} and y by {dy}, so no route can be "
+    "shorter than {dx} + {dy} moves. If a wall or a pit blocks every route of that length, "
+    "add the moves of the shortest detour round it, counted cell by cell.",
+    "A planner finds the same number by itself: lesson 4 shows how.",
+    tolerance=0,
+)
+
+
+def _rewards_episode(v: Variant) -> dict:
+    rng, r = _draws(v, "check-rewards-episode"), v.rewards
+    while True:
+        steps, bumps = int(rng.integers(4, 13)), int(rng.integers(1, 4))
+        end, last = ("the goal", r.goal) if rng.random() < 0.7 else ("a pit", r.pit)
+        answer = steps * r.step + bumps * r.wall + last
+        if answer not in (steps, bumps, r.step, r.wall, r.pit, r.goal):
+            break
+    return dict(steps=steps, bumps=bumps, end=end, last=last, answer=answer)
+
+
+_check(
+    "check-rewards-episode",
+    "01",
+    _rewards_episode,
+    "Your rewards: a step onto an empty cell {step:g}, a bump into a wall or the edge {wall:g}, "
+    "a pit {pit:g}, the goal {goal:g}. An episode makes {steps} moves onto empty cells and "
+    "{bumps} bump(s) into a wall or the edge, and its last move enters {end}. What is the "
+    "episode's total reward?",
+    "Every move earns one reward, the bumps too, and the total is the plain sum of them all, "
+    "the last move's included.",
+    "The steps earn {steps} × ({step:g}), the bumps {bumps} × ({wall:g}), and the last move "
+    "into {end} earns {last:g}: add the three.",
+    "Each step and each bump took its share of what the episode ended with.",
+    tolerance=0,
+)
+
+
+def _discounted_terms(gamma: float, rewards) -> str:
+    """``(r0) + γ × (r1) + γ^2 × (r2) + ...`` with the numbers filled in."""
+    terms = []
+    for k, reward in enumerate(rewards):
+        weight = "" if k == 0 else (f"{gamma:g} × " if k == 1 else f"{gamma:g}^{k} × ")
+        terms.append(f"{weight}({reward:g})")
+    return " + ".join(terms)
+
+
+def _return_of_rewards(v: Variant) -> dict:
+    rng, r = _draws(v, "check-return"), v.rewards
+    length = int(rng.integers(3, 6))
+    rewards = [r.step] * (length - 1)
+    rewards[int(rng.integers(length - 1))] = r.wall  # one bump on the way
+    rewards.append(r.goal)
+    answer = sum(v.gamma**k * reward for k, reward in enumerate(rewards))
+    shown = ", ".join(f"{reward:g}" for reward in rewards)
+    terms = _discounted_terms(v.gamma, rewards)
+    return dict(rewards=shown, length=length, terms=terms, answer=float(answer))
+
+
+_check(
+    "check-return",
+    "02",
+    _return_of_rewards,
+    "An episode earns the rewards R_1, R_2, ... = {rewards}, in this order, the last one for "
+    "entering the goal. With γ = {gamma:g}, what is its return G_0? Give it to 2 decimals.",
+    "G_0 = R_1 + γR_2 + γ²R_3 + ...: each reward is weighted by γ once more than the one "
+    "before it. Or go backwards with G_t = R_(t+1) + γG_(t+1), from the last reward.",
+    "G_0 = {terms}: work out the powers of {gamma:g} and add the {length} terms.",
+    "The goal's reward counts least of all: it comes last, discounted the most.",
+)
+
+
+def _bellman_value(v: Variant) -> dict:
+    world, moves, cell = _far_cell(v, "check-bellman-value", 3, 5)
+    x, y = world.position(cell)
+    k = int(round(moves[cell]))
+    q_star = _engine.value_iteration(world, gamma=v.gamma)
+    terms = _discounted_terms(v.gamma, [v.rewards.step] * (k - 1) + [v.rewards.goal])
+    return dict(
+        x=x,
+        y=y,
+        k=k,
+        map=_marked(world, cell),
+        steps=k - 1,
+        terms=terms,
+        answer=float(q_star[cell].max()),
+    )
+
+
+_check(
+    "check-bellman-value",
+    "04",
+    _bellman_value,
+    "Your map is {preset} (S the start, G the goal, # a wall, X a pit, * your cell), with "
+    "your rewards (a step {step:g}, the goal {goal:g}) and γ = {gamma:g}:\n\n{map}\n\nThe "
+    "cell marked *, ({x}, {y}), is {k} moves from the goal along its shortest route. What is "
+    "its optimal value V*(({x}, {y})) = max_a Q*(({x}, {y}), a)? Give it to 2 decimals.",
+    "Start at the goal and walk back: the move into the goal is worth the goal's reward, and "
+    "by the Bellman equation each move further back is worth a step's reward plus γ times "
+    "the value of the cell it leads to.",
+    "Along the route the first {steps} moves each pay {step:g} and the last pays {goal:g}, each "
+    "reward discounted once more than the one before: V* = {terms}. Work out the powers and "
+    "add; or start from {goal:g} at the goal and apply 'times {gamma:g}, then add {step:g}' "
+    "{steps} times.",
+    "Value iteration on your map gives the same number for that cell.",
+)
+
+
+def _repeats_to_fraction(v: Variant) -> dict:
+    rng = _draws(v, "check-ripple-repeats")
+    percent = int(rng.choice([60, 80, 70]))
+    threshold = v.rewards.goal * percent / 100
+    learner = _engine.QLearner(2, alpha=v.alpha, gamma=v.gamma, seed=0)
+    updates = 0
+    while learner.q[0, 0] <= threshold:  # the move into the goal, learned again and again
+        learner.update(0, 0, v.rewards.goal, 1, True)
+        updates += 1
+    return dict(
+        percent=percent,
+        threshold=threshold,
+        keep=1 - v.alpha,
+        rest=1 - percent / 100,
+        answer=updates,
+    )
+
+
+_check(
+    "check-ripple-repeats",
+    "05",
+    _repeats_to_fraction,
+    "A fresh agent (every Q = 0) makes the last move into the goal, reward {goal:g}, again and "
+    "again, and updates that arrow each time with α = {alpha:g}. The goal ends the episode, "
+    "so the target is {goal:g} every time. After how many updates is the arrow's Q first "
+    "above {threshold:g}, {percent} % of the goal's reward?",
+    "Each update closes the fraction α of the gap between Q and the target; after the first "
+    "one Q = α × {goal:g}. What is left of the gap after each update?",
+    "The gap starts at {goal:g} and every update keeps 1 − α = {keep:g} of it, so after n "
+    "updates Q = {goal:g} × (1 − {keep:g}^n). Q is above {threshold:g} once {keep:g}^n is "
+    "below {rest:g}: find the smallest such n.",
+    "The last few percent take the longest: every update closes only a fraction of what is "
+    "left, so the estimate approaches the target without ever quite reaching it.",
+    tolerance=0,
 )
 
 

@@ -20,6 +20,18 @@ PINNED = {
     "check-update-rule": (-2.08, 5.65),
     # ε 0.3 over 7 steps: 1 - 0.7^7; the student's ε 0.3 over 6 steps: 1 - 0.7^6
     "check-exploration": (1 - 0.7**7, 1 - 0.7**6),
+    # Simple from (0, 1): 4 across + 3 down; Walls from (1, 1): 3 down, 3 right, 4 up
+    "check-welcome-route": (7, 10),
+    # 8 × (-1) + 3 × (-5) + (-100); 9 × (-2) + 1 × (-5) + 200
+    "check-rewards-episode": (-123, 177),
+    # -1 + 0.9 × (-5) + 0.9² × 100; -2 + 0.95 × (-5) + 0.95² × 200
+    "check-return": (-1 - 0.9 * 5 + 0.81 * 100, -2 - 0.95 * 5 + 0.9025 * 200),
+    # Simple (0, 3), 5 moves: -(1 + 0.9 + 0.9² + 0.9³) + 0.9⁴ × 100;
+    # Walls (3, 2), 3 moves: -2 × (1 + 0.95) + 0.95² × 200
+    "check-bellman-value": (-(1 + 0.9 + 0.81 + 0.729) + 0.6561 * 100, -2 * 1.95 + 0.9025 * 200),
+    # above 70 % of 100 with α 0.1: 0.9^11 = 0.314, 0.9^12 = 0.282 < 0.3;
+    # above 60 % of 200 with α 0.2: 0.8^4 = 0.410, 0.8^5 = 0.328 < 0.4
+    "check-ripple-repeats": (12, 5),
 }
 
 # The lessons that end with a check of their own; 10 ends with its graders and 14 with the
@@ -78,17 +90,21 @@ def test_question_and_help_quote_the_students_numbers(name, capsys):
         lessons.ask(name, me)
         question = capsys.readouterr().out
         assert f"student {student!r}" in question
+        rewards = me.rewards
         assert (
             f"{me.gamma:g}" in question
             or f"{me.alpha:g}" in question
             or (f"{me.epsilon:g}" in question)
+            or f"map is {me.preset}" in question
+            or all(f"{r:g}" in question for r in (rewards.step, rewards.wall, rewards.goal))
         )
         for _ in range(2):  # the hint, then the worked reasoning
             lessons.check(name, 1e6, variant=me)
         helped = capsys.readouterr().out
         assert "{" not in helped and "}" not in helped
         shown = re.escape(f"{answers._solution(name, me):.4g}")
-        given_away = re.search(rf"(?<![\d.]){shown}(?![\d])", question + helped)
+        asked = question.split("\n", 1)[1]  # not the "With student 'student6':" line
+        given_away = re.search(rf"(?<![\d.]){shown}(?![\d])", asked + helped)
         assert given_away is None, "the answer must not be given away"
 
 
