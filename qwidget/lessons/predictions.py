@@ -232,6 +232,39 @@ def reveal(name: str) -> None:
 
 # -- Lessons 0-5 ------------------------------------------------------------------------------
 
+_add(
+    "update-repeated-limit",
+    "The agent makes the same move again and again: RIGHT from (0, 0) onto the empty cell "
+    "(1, 0), reward -1 each time, with α = 0.1 and γ = 0.9. Nothing else is learned, so the "
+    "arrows of (1, 0) stay 0. After many such updates, what does Q((0, 0), right) do?",
+    {
+        "a": "it goes back towards 0: the look-ahead is 0, so there is nothing to learn",
+        "b": "it approaches the step reward, -1",
+        "c": "it keeps falling without limit, towards -∞: every update adds another -1",
+    },
+    "b",
+    "The target is the same every time, -1 + 0.9 × 0 = -1, and each update closes the "
+    "fraction α of the gap between Q and that target. The gap shrinks by a factor 1 - α per "
+    "update, so Q approaches -1 ever more slowly and never passes it; a larger α gets there "
+    "faster, α = 1 in a single update.",
+)
+_add(
+    "maze-first-success",
+    "A fresh agent on the Maze (every Q = 0, α = 0.1, γ = 0.9) reaches the goal for the first "
+    "time at the end of a long episode. Right after that episode, how many cells have an "
+    "arrow whose Q is above 0, one that knows about the goal?",
+    {
+        "a": "one: the cell next to the goal",
+        "b": "every cell of the route it walked",
+        "c": "none: a single success is not enough",
+    },
+    "a",
+    "Each move is updated once, right after it is made. Every move before the last was "
+    "updated while nothing positive was known, with a look-ahead of 0 or less; only the last "
+    "move's target held the goal's reward. The good news moves one cell further back each "
+    "time a move into an already-positive cell is updated, in later episodes.",
+)
+
 
 # -- Lessons 6-9 ------------------------------------------------------------------------------
 
