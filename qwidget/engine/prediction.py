@@ -36,6 +36,7 @@ def predict_values(
     episodes: int = 100,
     seed: int | None = 0,
     max_steps: int | None = None,
+    update=None,
 ) -> np.ndarray:
     """Estimate V^π of a fixed policy from sampled episodes; the estimate after each one.
 
@@ -65,6 +66,11 @@ def predict_values(
         Steps after which an episode is cut off: the world's suggestion (``world.max_steps``)
         if omitted, or 100. TD's last update still bootstraps; Monte Carlo's returns of a cut
         episode hold the rewards seen.
+    update : callable, optional
+        For TD only: ``update(values, s, r, s_next, terminated, alpha, gamma) -> new V(s)``
+        in place of the engine's own TD(0) step (``values`` is the list of estimates; the
+        lessons' grader passes a student's rule through it). The episodes stay the same: the
+        policy does not read the estimates.
 
     Returns
     -------
@@ -96,6 +102,8 @@ def predict_values(
     if max_steps is None:
         max_steps = world.max_steps or DEFAULT_MAX_STEPS
     max_steps = checks.positive_int("max_steps", max_steps)
+    if update is not None and (method != "td" or not callable(update)):
+        raise ValueError(f"update must be a function, and only for method 'td'; got {update!r}")
     if policy is None:
         policy = np.full((world.n_states, world.n_actions), 1.0 / world.n_actions)
     policy = as_policy(world, policy)
@@ -115,7 +123,9 @@ def predict_values(
             next_state, reward, terminated = transitions[state][action][outcome]
             if sigma:
                 reward = reward + sigma * standard_normal(draw())
-            if td:
+            if update is not None:
+                values[state] = update(values, state, reward, next_state, terminated, alpha, gamma)
+            elif td:
                 future = 0.0 if terminated else values[next_state]
                 values[state] += alpha * (reward + gamma * future - values[state])
             else:

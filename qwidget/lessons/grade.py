@@ -41,13 +41,14 @@ from .grading.discount import DISCOUNT_QUESTIONS, grade_discount
 from .grading.planning import grade_value_iteration
 from .grading.report import Failure, Grade, finish
 from .grading.targets import grade_n_step_return, grade_policy_evaluation, grade_td_prediction
-from .grading.training import Plan, Training, plan_with, train_with
+from .grading.training import Estimates, Plan, Training, plan_with, predict_with, train_with
 from .grading.updates import grade_update
 from .variants import Variant
 from .variants import variant as _variant
 
 __all__ = [
     "DISCOUNT_QUESTIONS",
+    "Estimates",
     "QUESTIONS",
     "Failure",
     "Grade",
@@ -59,6 +60,7 @@ __all__ = [
     "greedy_policy",
     "n_step_return",
     "policy_evaluation",
+    "predict_with",
     "plan_with",
     "q_update",
     "sarsa_update",

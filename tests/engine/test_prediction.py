@@ -106,3 +106,19 @@ def test_episodes_are_cut_at_max_steps():
     estimates = qw.predict_values(world, method="td", max_steps=5, episodes=3)
     assert estimates.shape == (3, 3)
     assert qw.predict_values(world, method="mc", max_steps=5, episodes=3).shape == (3, 3)
+
+
+def test_a_td_update_given_from_outside_replaces_the_engines_step():
+    walk = qw.presets.load("RandomWalk")
+    seen = []
+
+    def update(values, s, r, s_next, terminated, alpha, gamma):
+        seen.append((s, r, s_next, terminated))
+        return values[s] + alpha * ((r if terminated else r + gamma * values[s_next]) - values[s])
+
+    own = qw.predict_values(walk, method="td", episodes=20, seed=5)
+    given = qw.predict_values(walk, method="td", episodes=20, seed=5, update=update)
+    np.testing.assert_array_equal(own, given)
+    assert seen and all(terminated == (s_next in (0, 6)) for _, _, s_next, terminated in seen)
+    with pytest.raises(ValueError, match="only for method 'td'"):
+        qw.predict_values(walk, method="mc", update=update)

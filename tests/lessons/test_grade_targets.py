@@ -203,3 +203,25 @@ def test_each_student_has_their_own_cases():
         c.rewards for c in targets.return_cases(yours)
     ]
     assert grade.td_prediction(td_returning, variant=mine).passed
+
+
+def test_predict_with_runs_the_students_rule_on_the_same_walks():
+    """A right rule learns exactly the engine's estimates; a slip shows in the numbers."""
+    right = grade.predict_with(td_returning, episodes=50, seed=3)
+    assert right.problem is None
+    np.testing.assert_allclose(right.yours, right.engine)
+    assert "RMS error" in right.summary()
+
+    def half_alpha(v, s, r, s_next, terminated, alpha, gamma):
+        return td_returning(v, s, r, s_next, terminated, alpha / 2, gamma)
+
+    slow = grade.predict_with(half_alpha, episodes=50, seed=3)
+    assert not np.allclose(slow.yours, slow.engine)
+    assert np.allclose(slow.engine, right.engine)
+
+
+def test_predict_with_says_why_a_function_gave_no_answer():
+    stopped = grade.predict_with(td_stub)
+    assert stopped.yours is None
+    assert "not written yet" in stopped.summary()
+    assert "changed V of other states" in grade.predict_with(td_writes_neighbour).summary()

@@ -28,7 +28,12 @@ from ..variants import Variant
 from .planning import as_table
 from .report import Failure, Grade, problem_grade
 
-__all__ = ["grade_n_step_return", "grade_policy_evaluation", "grade_td_prediction"]
+__all__ = [
+    "grade_n_step_return",
+    "grade_policy_evaluation",
+    "grade_td_prediction",
+    "read_value",
+]
 
 CALL_LIMITS = Limits(seconds=2.0)
 EVALUATION_LIMITS = Limits(seconds=20.0, steps=200_000_000)
@@ -187,7 +192,7 @@ def grade_td_prediction(fn, task: str, variant: Variant) -> Grade:
         v = case.v.copy()
         args = (v, case.s, case.r, case.s_next, case.terminated, case.alpha, case.gamma)
         outcome = call(fn, args, CALL_LIMITS, deadline)
-        answer = _read_value(outcome, v, case)
+        answer = read_value(outcome, v, case.v, case.s)
         if isinstance(answer, Problem):
             return problem_grade(
                 task, answer, case.describe(), f"V(s) = {_td(case):.6g}", index + 1
@@ -196,18 +201,19 @@ def grade_td_prediction(fn, task: str, variant: Variant) -> Grade:
     return _verdict(task, cases, answers, _td, TD_MISTAKES, PredictionCase.describe, "new V(s)")
 
 
-def _read_value(outcome, v: np.ndarray, case: PredictionCase) -> float | Problem:
-    """The new V(s) a student's function returned or wrote; other entries must stay put."""
+def read_value(outcome, v: np.ndarray, before: np.ndarray, s: int) -> float | Problem:
+    """The new V(s) a student's function returned or wrote into ``v`` (a copy of ``before``);
+    the other entries must stay as they were."""
     if isinstance(outcome, Problem):
         return outcome
     value = outcome.value
     if isinstance(value, np.ndarray) and value.shape == v.shape:
         v = np.asarray(value, dtype=float)  # a whole new table, the functional way
         value = None
-    if np.any(np.delete(v, case.s) != np.delete(case.v, case.s)):
+    if np.any(np.delete(v, s) != np.delete(before, s)):
         return Problem("wrong-type", "it changed V of other states: an update changes V(s) alone")
     if value is None:
-        return float(v[case.s])
+        return float(v[s])
     number = _number(value)
     if number is None:
         return Problem("wrong-type", f"it returned {value!r}; return the new V(s), a number")

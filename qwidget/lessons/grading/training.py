@@ -1,5 +1,6 @@
 """A student's functions at work: a simulation trained with them, a plan made with them.
 
+``predict_with(td_update)`` does the same for a state-value rule on the random walk.
 ``train_with(q_update)`` runs whole episodes in which every update (and, with ``choose=``,
 every choice) is the student's. It stops at the first step where the student's code gives no
 usable answer, leaving the simulation as it was before that step, and says why. The result
@@ -19,7 +20,7 @@ from ...engine.world import GridWorld
 from ..pictures import picture
 from .planning import as_table
 
-__all__ = ["Plan", "Training", "plan_with", "train_with"]
+__all__ = ["Estimates", "Plan", "Training", "plan_with", "predict_with", "train_with"]
 
 
 class Training:
@@ -185,3 +186,106 @@ def plan_with(value_iteration, *, preset: str = "Cliff", world=None, gamma: floa
     if isinstance(table, Problem):
         return Plan(world, gamma, None, table)
     return Plan(world, gamma, table, None)
+
+
+class Estimates:
+    """A student's TD(0) run on the random walk, beside the engine's from the same episodes.
+
+    Attributes
+    ----------
+    yours, engine : numpy.ndarray or None
+        The estimates after the last episode (the student's None if their function failed).
+    true : numpy.ndarray
+        The exact values V^π of the random policy.
+    episodes : int
+        How many episodes both learned from.
+    problem : Problem or None
+        Why the student's function gave no usable answer, if it did not.
+    """
+
+    def __init__(self, world: GridWorld, yours, engine, true, episodes: int, problem) -> None:
+        self.world, self.yours, self.engine, self.true = world, yours, engine, true
+        self.episodes, self.problem = episodes, problem
+
+    def _rms(self, values: np.ndarray) -> float:
+        states = self.world.open_states
+        return float(np.sqrt(np.mean((values[states] - self.true[states]) ** 2)))
+
+    def summary(self) -> str:
+        """The run in a few lines: both estimates, and their RMS errors."""
+        if self.problem is not None:
+            return f"Your TD(0) update gave no usable answer: {self.problem.describe()}"
+        states = np.flatnonzero(self.world.open_states)
+
+        def row(values) -> str:
+            return "  ".join(f"{values[s]:>6.3f}" for s in states)
+
+        cells = "  ".join(f"{str(self.world.position(int(s))):>6}" for s in states)
+        return (
+            f"After {self.episodes} episodes of {self.world.name or 'the map'}, the same ones "
+            "for both:\n"
+            f"  state     {cells}\n"
+            f"  yours     {row(self.yours)}   RMS error {self._rms(self.yours):.3f}\n"
+            f"  engine's  {row(self.engine)}   RMS error {self._rms(self.engine):.3f}\n"
+            f"  true V^π  {row(self.true)}"
+        )
+
+    def __repr__(self) -> str:
+        return self.summary()
+
+
+class _Stopped(Exception):
+    def __init__(self, problem: Problem) -> None:
+        super().__init__(problem.message)
+        self.problem = problem
+
+
+def predict_with(
+    td_update,
+    *,
+    preset: str = "RandomWalk",
+    episodes: int = 100,
+    alpha: float = 0.1,
+    seed: int = 0,
+) -> Estimates:
+    """Learn V^π of the random policy with the student's ``td_update`` in every step.
+
+    Parameters
+    ----------
+    td_update : callable
+        ``fn(v, s, r, s_next, terminated, alpha, gamma)``, as for ``grade.td_prediction``.
+    preset : str
+        The world (γ = 1, the random policy, every episode from the start).
+    episodes, alpha, seed
+        As for ``qw.predict_values``; the engine's TD(0) learns from the very same episodes.
+
+    Returns
+    -------
+    Estimates
+        Shows as the two estimates with their RMS errors against the true values.
+    """
+    from ...engine.planning import evaluate_policy
+    from ...engine.prediction import predict_values
+    from .targets import read_value
+
+    world = presets.load(preset)
+    uniform = np.full((world.n_states, world.n_actions), 1.0 / world.n_actions)
+    true = (evaluate_policy(world, uniform, 1.0) * uniform).sum(axis=1)
+    limits = Limits(seconds=2.0)
+
+    def update(values, s, r, s_next, terminated, alpha, gamma):
+        before = np.array(values, dtype=float)
+        v = before.copy()
+        outcome = call(td_update, (v, s, r, s_next, terminated, alpha, gamma), limits)
+        value = read_value(outcome, v, before, s)
+        if isinstance(value, Problem):
+            raise _Stopped(value)
+        return value
+
+    options = dict(method="td", alpha=alpha, gamma=1.0, episodes=episodes, seed=seed)
+    engine = predict_values(world, **options)[-1]
+    try:
+        yours = predict_values(world, update=update, **options)[-1]
+    except _Stopped as stop:
+        return Estimates(world, None, engine, true, episodes, stop.problem)
+    return Estimates(world, yours, engine, true, episodes, None)
