@@ -136,4 +136,128 @@ _check(
 )
 
 
+def _bump_into_the_edge(v: Variant) -> dict:
+    from ..engine import Action, QLearner  # here, so the sections' imports stay apart
+
+    rng = _draws(v, "check-bump-update")
+    while True:
+        up = float(rng.integers(-8, 0))
+        others = [float(x) for x in rng.integers(-4, 13, size=3)]
+        learner = QLearner(1, alpha=v.alpha, gamma=v.gamma)
+        learner.q[0] = [up, *others]
+        best = float(learner.q[0].max())
+        update = learner.update(0, Action.UP, v.rewards.wall, 0, False)
+        answer = update.new_q
+        printed = {0.0, up, *others, best, v.rewards.wall, update.target, v.alpha, v.gamma}
+        if (
+            best > 0
+            and update.target != up
+            and all(abs(abs(answer) - abs(x)) > 0.05 for x in printed)
+        ):
+            break
+    down, left, right = others
+    return dict(
+        up=up, down=down, left=left, right=right, best=best, target=update.target, answer=answer
+    )
+
+
+_check(
+    "check-bump-update",
+    "07",
+    _bump_into_the_edge,
+    "The agent stands on the top edge of its map and explores: it moves UP, into the edge. "
+    "The world answers with the wall reward {wall:g}, and the agent stays where it was. Before "
+    "the move its Q-values there were UP {up:g}, DOWN {down:g}, LEFT {left:g}, RIGHT {right:g}. "
+    "With α = {alpha:g} and γ = {gamma:g}, what is Q(s, UP) after the update?",
+    "Go through the six stages of a step: which cell is s' after a bump, and whose Q-values "
+    "does the target look up?",
+    "After a bump s' = s, so max Q(s', ·) is the largest of the same four values, {best:g}. "
+    "The target is {wall:g} + {gamma:g} × {best:g} = {target:.4g}, and the new Q(s, UP) is "
+    "old + α × (target − old) with old = {up:g} and α = {alpha:g}.",
+    "The wall reward existed for the agent only after the move, and all it keeps of the bump "
+    "is this one number: the wall's {wall:g} plus the value of the very cell it is still in.",
+)
+
+
+def _decay_from_wandering(v: Variant) -> dict:
+    from ..engine import QLearner  # here, so the sections' imports stay apart
+
+    rng = _draws(v, "check-decay-schedule")
+    start = 0.8
+    while True:
+        decay = float(rng.choice([0.9, 0.93, 0.95, 0.97, 0.98]))
+        episodes = int(rng.integers(5, 41))
+        learner = QLearner(1, epsilon=start, epsilon_decay=decay, epsilon_min=v.epsilon)
+        for _ in range(episodes):
+            learner.end_episode()
+        if learner.epsilon > v.epsilon + 0.02:  # above the floor, or the answer is printed
+            break
+    return dict(start=start, decay=decay, episodes=episodes, answer=learner.epsilon)
+
+
+_check(
+    "check-decay-schedule",
+    "08",
+    _decay_from_wandering,
+    "An agent starts out as a wanderer, with ε = {start:g} as in experiment 2, and ends up "
+    "cautious: after every episode ε is multiplied by {decay:g}, but never goes below "
+    "ε = {epsilon:g}. What is ε after {episodes} episodes? Give it to 3 decimals.",
+    "Lesson 6's rule: each episode multiplies ε by the decay once, and the floor only matters "
+    "if the product has fallen below it.",
+    "After {episodes} episodes the product is {start:g} × {decay:g}^{episodes}; compare it "
+    "with the floor {epsilon:g} and keep the larger of the two.",
+    "Decay lets one agent wander first and settle down later, instead of choosing one ε for "
+    "the whole run.",
+    tolerance=0.001,
+)
+
+
+def _sarsa_update(v: Variant) -> dict:
+    from ..engine import Action, QLearner  # here, so the sections' imports stay apart
+
+    rng = _draws(v, "check-sarsa-update")
+    while True:
+        old = float(rng.integers(-6, 11))
+        row = [float(x) for x in rng.integers(-5, 21, size=4)]
+        if len(set(row)) < 4:
+            continue
+        greedy = int(np.argmax(row))
+        chosen = int(rng.choice([a for a in range(4) if a != greedy]))
+        learner = QLearner(2, alpha=v.alpha, gamma=v.gamma, method="sarsa")
+        learner.q[0, Action.RIGHT] = old
+        learner.q[1] = row
+        update = learner.update(0, Action.RIGHT, v.rewards.step, 1, False, next_action=chosen)
+        printed = {0.0, old, *row, v.rewards.step, update.target, v.alpha, v.gamma}
+        if update.target != old and all(abs(abs(update.new_q) - abs(x)) > 0.05 for x in printed):
+            break
+    names = {f"q_{a.name.lower()}": row[a] for a in Action}
+    value = row[chosen]
+    return dict(
+        old=old,
+        **names,
+        chosen=Action(chosen).name,
+        next_value=f"({value:g})" if value < 0 else f"{value:g}",
+        target=update.target,
+        answer=update.new_q,
+    )
+
+
+_check(
+    "check-sarsa-update",
+    "09",
+    _sarsa_update,
+    "A Sarsa agent moves RIGHT onto an empty cell s' (reward {step:g}); before the move "
+    "Q(s, RIGHT) = {old:g}. In s' its values are UP {q_up:g}, DOWN {q_down:g}, LEFT {q_left:g}, "
+    "RIGHT {q_right:g}, and its ε-greedy choice there explores: its next action a' is "
+    "{chosen}. With α = {alpha:g} and γ = {gamma:g}, what is Q(s, RIGHT) after Sarsa's update?",
+    "Sarsa's target bootstraps from the action the agent will actually take next, not from "
+    "the best one.",
+    "The target is {step:g} + {gamma:g} × Q(s', {chosen}) = {step:g} + {gamma:g} × "
+    "{next_value} = {target:.4g}; the new Q(s, RIGHT) is old + α × (target − old) with "
+    "old = {old:g} and α = {alpha:g}.",
+    "Q-learning would have used the largest of the four values; Sarsa's exploring a' pulls "
+    "the value down, which is how its own exploration enters what it learns.",
+)
+
+
 # -- Lessons 11-16 -------------------------------------------------------------------------

@@ -20,6 +20,14 @@ PINNED = {
     "check-update-rule": (-2.08, 5.65),
     # ε 0.3 over 7 steps: 1 - 0.7^7; the student's ε 0.3 over 6 steps: 1 - 0.7^6
     "check-exploration": (1 - 0.7**7, 1 - 0.7**6),
+    # a bump: s' = s, so the max is the same row's, 10 and 11: -3 + 0.1 × (-5 + 0.9 × 10 - (-3));
+    # -8 + 0.2 × (-5 + 0.95 × 11 - (-8))
+    "check-bump-update": (-2.3, -5.31),
+    # 0.8 × 0.98^38 = 0.371, above the floor 0.3; 0.8 × 0.97^11 = 0.572, above the floor 0.3
+    "check-decay-schedule": (0.8 * 0.98**38, 0.8 * 0.97**11),
+    # Sarsa bootstraps from a' (DOWN 10, LEFT -5), not the max: 7 + 0.1 × (-1 + 0.9 × 10 - 7);
+    # -6 + 0.2 × (-2 + 0.95 × (-5) - (-6))
+    "check-sarsa-update": (7.1, -6.15),
 }
 
 # The lessons that end with a check of their own; 10 ends with its graders and 14 with the
