@@ -236,6 +236,39 @@ def reveal(name: str) -> None:
 # -- Lessons 6-9 ------------------------------------------------------------------------------
 
 
+_add(
+    "cliff-wander-or-settle",
+    "On the Cliff preset, 100 agents learn with ε = 0.8 and 100 with ε = 0.05, for 300 "
+    "episodes each. Which describes the result?",
+    {
+        "a": "ε = 0.05 earns more while learning, and knows the best action in more cells",
+        "b": "ε = 0.05 earns more while learning; ε = 0.8 knows the best action in more cells",
+        "c": "ε = 0.8 earns more while learning, and knows the best action in more cells",
+        "d": "ε = 0.8 earns more while learning; ε = 0.05 knows the best action in more cells",
+    },
+    "b",
+    "Beside a row of pits random moves are fatal, so the wanderers earn far less. But "
+    "Q-learning's target takes max Q(s', ·) whatever the agent does next, so their random moves "
+    "teach them the greedy values all over the grid, while the cautious agents hardly leave "
+    "the first route they found.",
+)
+_add(
+    "sarsa-cliff-route",
+    "On CliffWalking, Sarsa learns for 500 episodes with ε = 0.1 (α = 0.5, γ = 1). Where "
+    "does the greedy route of most of its runs go at the end?",
+    {
+        "a": "along the edge of the cliff, like Q-learning's",
+        "b": "a safer route, away from the edge",
+        "c": "nowhere: it never reaches the goal",
+    },
+    "b",
+    "Sarsa's target uses the a' its ε-greedy policy really takes, so next to the cliff its "
+    "values include the occasional random step over the edge; cells further up are worth "
+    "more to it. Q-learning's max leaves its own exploration out and values the edge path "
+    "as the optimal one it is. A few Sarsa tables, frozen in mid-correction, loop instead.",
+)
+
+
 # -- Lessons 11-16 ----------------------------------------------------------------------------
 
 _add(
