@@ -140,6 +140,7 @@ def test_a_move_is_the_persons_and_q_learning_still_bootstraps_from_the_max():
     assert record.choice.manual and record.action == Action.RIGHT and not record.choice.explored
     assert record.update.next_value == 8.0  # max over Q(s', ·), not the person's next move
     assert "your move: RIGHT" in record.choice.describe()
+    assert "(your move)" in record.describe() and "exploit" not in record.describe()
 
 
 def test_moves_draw_no_random_numbers_and_do_not_decay_epsilon():
