@@ -20,6 +20,21 @@ PINNED = {
     "check-update-rule": (-2.08, 5.65),
     # ε 0.3 over 7 steps: 1 - 0.7^7; the student's ε 0.3 over 6 steps: 1 - 0.7^6
     "check-exploration": (1 - 0.7**7, 1 - 0.7**6),
+    # V(C) 0.25, the walk leaves on the right (G = 1): 0.25 + 0.1 × (1 - 0.25);
+    # V(C) 0.7, the walk leaves on the left (G = 0): 0.7 + 0.2 × (0 - 0.7)
+    "check-walk-mc": (0.325, 0.56),
+    # 3 moves at -1, bootstrap 13: -1 + 0.9 × (-1) + 0.9^2 × (-1) + 0.9^3 × 13;
+    # 3 moves at -2, bootstrap 13: -2 + 0.95 × (-2) + 0.95^2 × (-2) + 0.95^3 × 13
+    "check-n-step-return": (-2.71 + 0.729 * 13, -5.705 + 0.857375 * 13),
+    # S..G (3 moves), -1 a move, goal 100: -1 + 0.9 × (-1 + 0.9 × 100);
+    # S.....G (6 moves), -2 a move, goal 200: -2 × (1 + 0.95 + ... + 0.95^4) + 0.95^5 × 200
+    "check-corridor-value": (79.1, -2 * sum(0.95**k for k in range(5)) + 0.95**5 * 200),
+    # cut off, so the target bootstraps: 20 + 0.1 × (-1 + 0.9 × 19 - 20);
+    # 16 + 0.2 × (-2 + 0.95 × 20 - 16)
+    "check-truncated-update": (19.61, 16.2),
+    # the mean of the targets -1 + 0.9 × 3, -1 + 0.9 × 4, -1 + 0.9 × 0;
+    # of -2 + 0.95 × 30, -2 + 0.95 × 17, -2 + 0.95 × 18
+    "check-one-over-n": ((1.7 + 2.6 - 1.0) / 3, (26.5 + 14.15 + 15.1) / 3),
 }
 
 # The lessons that end with a check of their own; 10 ends with its graders and 14 with the
