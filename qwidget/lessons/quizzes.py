@@ -28,6 +28,7 @@ import zlib
 
 import numpy as np
 
+from ..engine import Action, GridWorld, QLearner, evaluate_policy
 from .answers import _add_varying, _solution
 from .variants import Variant, variant
 
@@ -223,8 +224,6 @@ _check(
 
 
 def _corridor_value(v: Variant) -> dict:
-    from ..engine import Action, GridWorld, evaluate_policy
-
     moves = int(_draws(v, "check-corridor-value").integers(3, 7))
     corridor = GridWorld.from_text("S" + "." * (moves - 1) + "G", rewards=v.rewards)
     q_pi = evaluate_policy(corridor, [Action.RIGHT] * corridor.n_states, v.gamma)
@@ -263,6 +262,10 @@ def _truncated_update(v: Variant) -> dict:
         answer = old + v.alpha * (target - old)
         if target != old and not _printed(answer, old, best_next):
             break
+    # The engine's own update: a time limit is no termination, so terminated=False.
+    learner = QLearner(2, alpha=v.alpha, gamma=v.gamma)
+    learner.q[0, Action.RIGHT], learner.q[1] = old, best_next
+    answer = learner.update(0, Action.RIGHT, v.rewards.step, 1, terminated=False).new_q
     return dict(
         old=old,
         best_next=best_next,
@@ -299,6 +302,12 @@ def _one_over_n(v: Variant) -> dict:
         if start != 0 and mean not in best and best[2] != (best[0] + best[1]) / 2:
             break
     targets = [v.rewards.step + v.gamma * b for b in best]
+    # The engine's 1/n step sizes: the same pair updated three times, towards cells 1, 2, 3.
+    learner = QLearner(4, gamma=v.gamma, alpha_exponent=1.0)
+    learner.q[0, Action.RIGHT] = start
+    for cell, value in enumerate(best, start=1):
+        learner.q[cell] = value
+        learner.update(0, Action.RIGHT, v.rewards.step, cell, terminated=False)
     return dict(
         start=start,
         b1=best[0],
@@ -308,7 +317,7 @@ def _one_over_n(v: Variant) -> dict:
         t2=targets[1],
         t3=targets[2],
         after_two=(targets[0] + targets[1]) / 2,
-        answer=sum(targets) / 3,
+        answer=float(learner.q[0, Action.RIGHT]),
     )
 
 
