@@ -127,7 +127,9 @@ class StepRecord:
 
     def describe(self) -> str:
         """The step as a short log line."""
-        how = "your move" if self.choice.manual else "explore" if self.choice.explored else "exploit"
+        how = (
+            "your move" if self.choice.manual else "explore" if self.choice.explored else "exploit"
+        )
         end = " · goal!" if self.terminated and self.reward > 0 else ""
         end = " · terminal" if self.terminated and not end else end
         end = " · time limit" if self.truncated else end
