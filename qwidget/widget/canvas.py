@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from ipycanvas import Canvas, MultiCanvas, hold_canvas
+from ipycanvas.canvas import COMMANDS
 
 from ..engine.simulation import Simulation, StepRecord
 from ..engine.world import GridWorld
@@ -47,6 +48,25 @@ MARK_RGB = (255, 140, 90)
 #: The cell sizes (pixels) a painter accepts: below 8 nothing is legible, and above 256 a
 #: grid of any size quickly outgrows what a browser canvas can hold (and shows blank).
 CELL_SIZES = (8, 256)
+
+
+#: The drawing attributes that are ``Float`` traits (ipycanvas sends them as floats).
+_FLOAT_STYLES = frozenset({"line_width", "shadow_blur", "global_alpha", "miter_limit"})
+
+
+def _style(layer: Canvas, name: str, value: object) -> None:
+    """``setattr(layer, name, value)`` for a drawing attribute, at a tenth of its cost.
+
+    ipycanvas sends one ``set`` command per attribute set, after traitlets has validated the
+    value and notified observers of the change (about 15 µs, more than drawing a batch of
+    shapes; a frame sets a dozen). The painter's values are its own CSS strings and numbers,
+    already valid, so this records the value on the layer and queues the very command
+    ipycanvas would send (the bytes on the wire are the same).
+    """
+    # Like ipycanvas: the trait holds the validated value (a float for a Float trait), the
+    # command the value as given.
+    layer._trait_values[name] = float(value) if name in _FLOAT_STYLES else value
+    layer._canvas_manager.send_command(layer, [COMMANDS["set"], [Canvas.ATTRS[name], value]])
 
 
 def _css(rgb: Sequence[int], alpha: float = 1.0) -> str:
@@ -183,6 +203,17 @@ class _Shown:
         return self.options is not None and self.options[2]
 
 
+@dataclass(frozen=True)
+class _MapLayer:
+    """The bottom layer as sent: the grid lines' colour and the closed cells' squares."""
+
+    grid_line: str
+    x: np.ndarray
+    y: np.ndarray
+    size: int
+    rgb: np.ndarray
+
+
 def _rows_differ(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     """Which rows of two tables differ (``nan`` equals ``nan``)."""
     differ = new != old
@@ -223,6 +254,9 @@ class GridPainter:
         self._fix_size()
         self.canvas.add_class("qw-canvas")
         self._shown = _Shown(size=(world.rows, world.cols))
+        self._map: tuple | None = None  # see _map_of
+        self._map_commands: tuple | None = None  # see _send_map
+        self._heat_squares: tuple = (None, None)  # the value layer's last origins, as sent
 
     def _layout(self, world: GridWorld) -> scene.Layout:
         size = self.cell_size or scene.default_cell_size(world, self.target)
@@ -307,9 +341,7 @@ class GridPainter:
             changed = np.flatnonzero(differ)
             full = 2 * len(changed) > world.n_states  # then one clear and one batch is cheaper
 
-        cells = scene.cell_layer(world, grid, look) if new_map else None
-        marks = glyphs.cell_glyphs(world, grid.origins, grid.cell_size, look) if new_map else ()
-        tags = scene.reward_tags(world, grid) if new_map else ()
+        cells, marks, tags = self._map_of(world, grid, look) if new_map else (None, (), ())
         values = scene.picture_layer(world, picture, grid, None if full else changed)
         top = scene.overlay(world, grid, view.agent, list(view.trail))
         ghost = np.zeros((0, 2), dtype=np.float32)
@@ -331,8 +363,7 @@ class GridPainter:
 
         with frame(self.canvas):
             if cells is not None:
-                self._draw_cells(cells, marks, ~world.open_states, look)
-                self._draw_reward_tags(tags)
+                self._send_map(cells, marks, tags)
             if full:
                 self.canvas[1].clear()
             if len(values.states):
@@ -357,6 +388,65 @@ class GridPainter:
             view=picture.view,
         )
 
+    def _map_of(
+        self, world: GridWorld, grid: scene.Layout, look: Look
+    ) -> tuple[_MapLayer, tuple[glyphs.Batch, ...], tuple[scene.RewardTag, ...]]:
+        """The map's shapes (the closed cells' squares, the glyphs, the reward tags), made
+        once per world, layout and look: a reload, a new view or a zoom back repaints the
+        same map (worlds are immutable, so the same object is the same map)."""
+        cached = self._map
+        if (
+            cached is None
+            or cached[0] is not world
+            or cached[1] is not grid
+            or cached[2] is not look
+        ):
+            cells = scene.cell_layer(world, grid, look)
+            closed = ~world.open_states
+            x, y, size = self._squares(cells.origins[closed])
+            squares = _MapLayer(_css(look.colours.grid_line), x, y, size, cells.rgb[closed])
+            marks = glyphs.cell_glyphs(world, grid.origins, grid.cell_size, look)
+            cached = self._map = (world, grid, look, squares, marks, scene.reward_tags(world, grid))
+        return cached[3:]
+
+    def _send_map(
+        self,
+        cells: _MapLayer,
+        marks: Sequence[glyphs.Batch],
+        tags: Sequence[scene.RewardTag],
+    ) -> None:
+        """Draw the map (bottom layer, glyphs, reward tags); the first time, record the
+        commands ipycanvas queued for it, and for the same map again (a reload, a new view,
+        the theme back) queue that recording instead of building the same commands anew.
+
+        Inside a ``hold_canvas`` block ipycanvas appends each command to its manager's
+        cache and each array to its buffer list; a command refers to its arrays by count,
+        in order, so a recorded slice of both can be queued again as it is. It starts with
+        its own switch to the bottom layer (the current canvas is forgotten first); after
+        it, the manager is told which layer the slice left current, as it would be.
+        """
+        manager = self.canvas[0]._canvas_manager
+        holding = getattr(manager, "_caching", False) and hasattr(manager, "_commands_cache")
+        recorded = self._map_commands
+        if holding and recorded is not None and recorded[0] is self._map:
+            _, commands, buffers, current = recorded
+            manager._commands_cache.extend(commands)
+            manager._buffers_cache.extend(buffers)
+            manager._current_canvas = current
+            return
+        if holding:
+            manager._current_canvas = None
+            first_command, first_buffer = len(manager._commands_cache), len(manager._buffers_cache)
+        self._draw_cells(cells, marks)
+        self._draw_reward_tags(tags)
+        if holding:
+            self._map_commands = (
+                self._map,
+                manager._commands_cache[first_command:],
+                manager._buffers_cache[first_buffer:],
+                manager._current_canvas,
+            )
+
     # -- layers ---------------------------------------------------------------------------
 
     def _squares(self, origins: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
@@ -367,21 +457,14 @@ class GridPainter:
             corners = corners.astype(np.int16)
         return corners[:, 0], corners[:, 1], self.grid.cell_size - 1
 
-    def _draw_cells(
-        self,
-        cells: scene.CellLayer,
-        marks: Sequence[glyphs.Batch],
-        closed: np.ndarray,
-        look: Look = DEFAULT,
-    ) -> None:
+    def _draw_cells(self, cells: _MapLayer, marks: Sequence[glyphs.Batch]) -> None:
         bottom, labels = self.canvas[0], self.canvas[2]
         grid = self.grid
         bottom.clear()
-        bottom.fill_style = _css(look.colours.grid_line)
+        _style(bottom, "fill_style", cells.grid_line)
         bottom.fill_rect(0, 0, grid.width + 1, grid.height + 1)
         # Only walls, pits and goals: the value layer's opaque squares cover every open cell.
-        x, y, size = self._squares(cells.origins[closed])
-        bottom.fill_styled_rects(x, y, size, size, cells.rgb[closed])
+        bottom.fill_styled_rects(cells.x, cells.y, cells.size, cells.size, cells.rgb)
         # The glyphs are shapes, one call per kind of shape and colour (at most eight
         # however many walls and pits), never text: the browser may have no emoji font.
         labels.clear()
@@ -393,16 +476,16 @@ class GridPainter:
         if not tags:
             return
         layer = self.canvas[2]
-        layer.fill_style = _css(scene.REWARD_TAG_RGB, 0.88)
+        _style(layer, "fill_style", _css(scene.REWARD_TAG_RGB, 0.88))
         xs, ys, ws, hs = (
             np.array([getattr(t, k) for t in tags]) for k in ("x", "y", "width", "height")
         )
         layer.fill_rects(xs, ys, ws, hs)
-        layer.font = f"bold {max(8, round(tags[0].height * 0.78))}px {TEXT_FONT}"
-        layer.text_align = "center"
-        layer.text_baseline = "middle"
+        _style(layer, "font", f"bold {max(8, round(tags[0].height * 0.78))}px {TEXT_FONT}")
+        _style(layer, "text_align", "center")
+        _style(layer, "text_baseline", "middle")
         for tag in tags:
-            layer.fill_style = _css(tag.rgb)
+            _style(layer, "fill_style", _css(tag.rgb))
             layer.fill_text(tag.text, tag.x + tag.width / 2, tag.y + tag.height / 2 + 0.5)
 
     def _draw_values(
@@ -415,27 +498,29 @@ class GridPainter:
     ) -> None:
         layer, size = self.canvas[1], self.grid.cell_size
         colours = look.colours
-        x, y, side = self._squares(values.origins)
+        if self._heat_squares[0] is not values.origins:  # every full frame has the same
+            self._heat_squares = (values.origins, self._squares(values.origins))
+        x, y, side = self._heat_squares[1]
         # Opaque squares cover whatever this layer showed in those cells: no clear needed.
         layer.fill_styled_rects(x, y, side, side, values.heat_rgb)
         if len(values.undefined):  # no value here: hatched, under grey triangles
-            layer.stroke_style = _css(colours.undefined_hatch)
-            layer.line_width = max(1.0, size / 30)
+            _style(layer, "stroke_style", _css(colours.undefined_hatch))
+            _style(layer, "line_width", max(1.0, size / 30))
             layer.stroke_line_segments(_hatching(values.undefined, size))
         layer.fill_styled_polygons(values.triangles, values.triangle_rgb)
         if len(values.minus) and labels is None:  # printed numbers carry their own sign
             self._draw_minus(layer, values, look)
         if len(arrows):
-            layer.fill_style = _css(colours.policy, 0.92)
+            _style(layer, "fill_style", _css(colours.policy, 0.92))
             layer.fill_polygons(arrows)
         if len(dp):
-            layer.fill_style = _css(colours.dp_policy, 0.95)
+            _style(layer, "fill_style", _css(colours.dp_policy, 0.95))
             layer.fill_polygons(dp)
         if len(values.outlined):
             # Inside the cell, so the cell's own square covers it at the next repaint.
             width = max(2.0, round(size / 22))
-            layer.stroke_style = _css(colours.outline)
-            layer.line_width = width
+            _style(layer, "stroke_style", _css(colours.outline))
+            _style(layer, "line_width", width)
             inset = 1 + width / 2
             corners = values.outlined + inset
             layer.stroke_rects(corners[:, 0], corners[:, 1], size - 2 * inset + 1)
@@ -447,11 +532,11 @@ class GridPainter:
         and one for the dark ones, whole pixels sent as int16 (4 bytes a bar)."""
         width, height = values.minus_size
         corners = values.minus.astype(np.int16)
-        for light, rgb in ((True, look.colours.light_mark), (False, look.colours.dark_mark)):
-            chosen = corners[values.minus_light == light]
-            if len(chosen):
-                layer.fill_style = _css(rgb)
-                layer.fill_rects(chosen[:, 0], chosen[:, 1], width, height)
+        xs, ys, light = corners[:, 0], corners[:, 1], values.minus_light
+        for chosen, rgb in ((light, look.colours.light_mark), (~light, look.colours.dark_mark)):
+            if chosen.any():
+                _style(layer, "fill_style", _css(rgb))
+                layer.fill_rects(xs[chosen], ys[chosen], width, height)
 
     def _draw_numbers(
         self, layer: Canvas, texts: list[str], places: np.ndarray, look: Look = DEFAULT
@@ -460,18 +545,18 @@ class GridPainter:
         whole-pixel places, one font, one colour, a dark halo (the shadow) set once for all
         of them, so white digits read on cyan, magenta, yellow and dark cells alike."""
         grid = self.grid
-        layer.font = f"bold {grid.number_px}px {TEXT_FONT}"
-        layer.text_align = "center"
-        layer.text_baseline = "middle"
-        layer.fill_style = _css(look.colours.number)
-        layer.shadow_color = _css(look.colours.number_halo, 0.95)
-        layer.shadow_blur = max(2.0, grid.number_px / 5)
+        _style(layer, "font", f"bold {grid.number_px}px {TEXT_FONT}")
+        _style(layer, "text_align", "center")
+        _style(layer, "text_baseline", "middle")
+        _style(layer, "fill_style", _css(look.colours.number))
+        _style(layer, "shadow_color", _css(look.colours.number_halo, 0.95))
+        _style(layer, "shadow_blur", max(2.0, grid.number_px / 5))
         widths = [round(grid.number_width(action)) for action in range(4)]
         places = np.rint(places).astype(int).tolist()
         for i, (text, (px, py)) in enumerate(zip(texts, places, strict=True)):
             layer.fill_text(text, px, py, widths[i % 4])
-        layer.shadow_color = "rgba(0, 0, 0, 0)"
-        layer.shadow_blur = 0
+        _style(layer, "shadow_color", "rgba(0, 0, 0, 0)")
+        _style(layer, "shadow_blur", 0)
 
     def _draw_overlay(
         self,
@@ -486,28 +571,28 @@ class GridPainter:
         colours = look.colours
         layer.clear()
         if len(planned):  # Dyna's planning of the last step: an outline on each pair planned
-            layer.stroke_style = _css(beyond.PLANNED_RGB, 0.95)
-            layer.line_width = max(2.0, size / 26)
-            layer.line_join = "round"
+            _style(layer, "stroke_style", _css(beyond.PLANNED_RGB, 0.95))
+            _style(layer, "line_width", max(2.0, size / 26))
+            _style(layer, "line_join", "round")
             layer.stroke_polygons(planned)
-        layer.line_cap = "round"
-        layer.line_join = "round"
+        _style(layer, "line_cap", "round")
+        _style(layer, "line_join", "round")
         if len(ghost) > 1:  # the episode that just ended, faint, until the next step
-            layer.stroke_style = _css(colours.trail, 0.35)
-            layer.line_width = max(2.0, size / 18)
+            _style(layer, "stroke_style", _css(colours.trail, 0.35))
+            _style(layer, "line_width", max(2.0, size / 18))
             layer.stroke_lines(ghost)
         if len(top.trail) > 1:
-            layer.stroke_style = _css(colours.trail, 0.85)
-            layer.line_width = max(2.0, size / 14)
+            _style(layer, "stroke_style", _css(colours.trail, 0.85))
+            _style(layer, "line_width", max(2.0, size / 14))
             layer.stroke_lines(top.trail)
         if len(slips):  # where the ice moved the agent (or bumped it into a wall)
-            layer.stroke_style = _css(colours.slip, 0.95)
-            layer.line_width = max(3.0, size / 9)
+            _style(layer, "stroke_style", _css(colours.slip, 0.95))
+            _style(layer, "line_width", max(3.0, size / 9))
             layer.stroke_line_segments(slips)
         if hover is not None:
             hx, hy = self.grid.origins[hover[1] * self.grid.cols + hover[0]]
-            layer.stroke_style = _css(colours.hover, 0.9)
-            layer.line_width = 2
+            _style(layer, "stroke_style", _css(colours.hover, 0.9))
+            _style(layer, "line_width", 2)
             layer.stroke_rect(float(hx) + 2, float(hy) + 2, size - 3, size - 3)
         if top.agent is not None:
             _draw_batches(layer, glyphs.agent_glyph(top.agent, size, look))
@@ -522,7 +607,7 @@ def _draw_batches(layer: Canvas, batches: Sequence[glyphs.Batch]) -> None:
 
     def use(name: str, value: object) -> None:
         if style.get(name) != value:
-            setattr(layer, name, value)
+            _style(layer, name, value)
             style[name] = value
 
     for batch in batches:

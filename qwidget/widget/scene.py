@@ -179,14 +179,54 @@ def nice_ceiling(value: float) -> float:
 def brightness(values: np.ndarray, scale: float) -> np.ndarray:
     """Brightness in [0, 1] of each value's magnitude on the log scale (0 for exactly zero)."""
     magnitude = np.abs(np.asarray(values, dtype=float))
-    level = np.log1p(magnitude / Q0) / math.log1p(scale / Q0)
-    shown = FLOOR + (1.0 - FLOOR) * np.clip(level, 0.0, 1.0)
-    return np.where(magnitude > 0.0, shown, 0.0)
+    level = np.log1p(magnitude / Q0, out=np.empty_like(magnitude))
+    level /= math.log1p(scale / Q0)
+    # The level is never below 0 (a magnitude is not), so clipping is a minimum with 1
+    # (and np.minimum keeps a nan as np.clip does): the same numbers, a few µs less.
+    shown = np.minimum(level, 1.0, out=level)
+    shown *= 1.0 - FLOOR
+    shown += FLOOR
+    shown[~(magnitude > 0.0)] = 0.0
+    return shown
 
 
 def _mix(base: np.ndarray, colour: np.ndarray, amount: np.ndarray) -> np.ndarray:
+    """``rint(base · (1 - amount) + colour · amount)`` as uint8."""
     amount = np.asarray(amount, dtype=float)[..., None]
     return np.rint(base * (1.0 - amount) + colour * amount).astype(np.uint8)
+
+
+def _mix_signed(
+    base: np.ndarray, hues: np.ndarray, negative: np.ndarray, amount: np.ndarray
+) -> np.ndarray:
+    """:func:`_mix` of ``base`` (``(3,)``, or one RGB per amount) towards ``hues[0]`` where
+    ``negative`` is false and ``hues[1]`` where it is true, by ``amount``: the same numbers,
+    computed channel by channel. Broadcasting over a last axis of three is numpy's slowest
+    case (a loop of three per element); three passes over flat arrays are several times
+    faster, and no ``(..., 3)`` array of hues is built."""
+    inverse = 1.0 - amount
+    mixed = np.empty(amount.shape + (3,))
+    for channel in range(3):
+        hue = np.where(negative, hues[1, channel], hues[0, channel])
+        hue *= amount
+        part = mixed[..., channel]
+        np.multiply(base[..., channel], inverse, out=part)
+        part += hue
+    return np.rint(mixed, out=mixed).astype(np.uint8)
+
+
+@functools.cache
+def _sign_hues(look: Look, kind: str) -> np.ndarray:
+    """``(2, 3)`` float: ``look``'s positive then negative hue of the triangles or the heat."""
+    signs = look.signs
+    pair = (
+        (signs.triangle_positive, signs.triangle_negative)
+        if kind == "triangle"
+        else (signs.heat_positive, signs.heat_negative)
+    )
+    hues = np.array(pair, dtype=float)
+    hues.flags.writeable = False
+    return hues
 
 
 def triangle_rgb(values: np.ndarray, scale: float, look: Look = DEFAULT) -> np.ndarray:
@@ -202,11 +242,10 @@ def triangle_rgb(values: np.ndarray, scale: float, look: Look = DEFAULT) -> np.n
     if not finite.all():  # an infinite or missing value (Q* with γ = 1) is drawn undefined
         rgb = triangle_rgb(np.where(finite, values, 0.0), scale, look)
         return np.where(finite[..., None], rgb, np.array(colours.undefined_triangle, np.uint8))
-    shine = np.where(values == 0.0, ZERO_BRIGHTNESS, brightness(values, scale))
-    positive = np.array(look.signs.triangle_positive, dtype=float)
-    negative = np.array(look.signs.triangle_negative, dtype=float)
-    hue = np.where(values[..., None] < 0, negative, positive)
-    return _mix(np.array(colours.triangle_base, dtype=float), hue, shine)
+    shine = brightness(values, scale)
+    shine[values == 0.0] = ZERO_BRIGHTNESS
+    base = np.array(colours.triangle_base, dtype=float)
+    return _mix_signed(base, _sign_hues(look, "triangle"), values < 0, shine)
 
 
 def heat_rgb(
@@ -219,10 +258,10 @@ def heat_rgb(
     if not finite.all():
         rgb = heat_rgb(base_rgb, np.where(finite, best, 0.0), scale, look)
         return np.where(finite[..., None], rgb, np.array(look.colours.undefined, np.uint8))
-    positive = np.array(look.signs.heat_positive, dtype=float)
-    negative = np.array(look.signs.heat_negative, dtype=float)
-    tint = np.where(best[..., None] >= 0, positive, negative)
-    return _mix(np.asarray(base_rgb, dtype=float), tint, 0.65 * brightness(best, scale))
+    amount = brightness(best, scale)
+    amount *= 0.65
+    base = np.asarray(base_rgb, dtype=float)
+    return _mix_signed(base, _sign_hues(look, "heat"), best < 0, amount)
 
 
 def best_heat(
@@ -297,6 +336,18 @@ class Layout:
     triangles: np.ndarray
     labels: np.ndarray
     number_px: int
+
+    @functools.cached_property
+    def minus_corners(self) -> np.ndarray:
+        """``(n_states · 4, 2)`` float32: the top-left corner of every state and action's
+        minus bar (:func:`minus_marks`), whole pixels, computed once per layout."""
+        towards = _MOVES_F32[np.tile(np.arange(4), len(self.centres))]
+        middles = np.repeat(self.centres, 4, axis=0) + towards * (_MIDDLE * self.cell_size)
+        width, height = minus_size(self)
+        corners = np.rint(middles - np.array([width / 2, height / 2], np.float32))
+        corners = corners.astype(np.float32)
+        corners.flags.writeable = False
+        return corners
 
     def number_width(self, action: int) -> float:
         """The widest a number may be drawn in ``action``'s place (the browser squeezes it)."""
@@ -527,6 +578,7 @@ _LINEAR = np.where(_CHANNEL <= 0.04045, _CHANNEL / 12.92, ((_CHANNEL + 0.055) / 
 _LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 #: How far from a cell's centre a triangle's middle is (the mean of its three corners).
 _MIDDLE = (0.44 + 0.12 + 0.12) / 3
+_MOVES_F32 = np.array(MOVES, dtype=np.float32)
 
 
 def _luminance(rgb: np.ndarray) -> np.ndarray:
@@ -547,28 +599,48 @@ def minus_marks(
     negative = np.flatnonzero((flat < 0) & (flat > -np.inf))
     if not len(negative):
         return np.zeros((0, 2), np.float32), np.zeros(0, bool)
-    cells, actions = np.asarray(states, dtype=np.intp)[negative // 4], negative % 4
-    towards = np.array(MOVES, dtype=np.float32)[actions]
-    middles = grid.centres[cells] + towards * (_MIDDLE * grid.cell_size)
-    width, height = minus_size(grid)
-    corners = np.rint(middles - np.array([width / 2, height / 2], np.float32))
-    return corners.astype(np.float32), _luminance(rgb[negative]) < MINUS_LIGHT_BELOW
+    cells = np.asarray(states, dtype=np.intp)[negative >> 2]
+    corners = grid.minus_corners[cells * 4 + (negative & 3)]
+    return corners, _luminance(rgb[negative]) < MINUS_LIGHT_BELOW
+
+
+_OPEN_GEOMETRY: list = [None]  # the last world and layout, and their open cells' geometry
+
+
+def _open_geometry(
+    world: GridWorld, grid: Layout
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The open cells of ``world`` on ``grid``: states, kinds, origins and triangles (read
+    only), kept for the last world and layout, since every full frame needs the same."""
+    last = _OPEN_GEOMETRY[0]
+    if last is None or last[0] is not world or last[1] is not grid:
+        states = np.flatnonzero(world.open_states)
+        parts = (
+            states,
+            world.cells.ravel()[states],
+            grid.origins[states],
+            grid.triangles[states].reshape(-1, 3, 2),
+        )
+        for part in parts:
+            part.flags.writeable = False
+        last = _OPEN_GEOMETRY[0] = (world, grid, *parts)
+    return last[2:]
 
 
 def picture_layer(
     world: GridWorld, picture: Picture, grid: Layout, states: np.ndarray | None = None
 ) -> ValueLayer:
     """The shapes and colours of ``picture`` for ``states`` (all open cells by default)."""
-    open_cells = world.open_states
     if states is None:
-        states = np.flatnonzero(open_cells)
+        states, kinds, origins, triangles = _open_geometry(world, grid)
     else:
         states = np.asarray(states, dtype=np.intp)
-        states = states[open_cells[states]]
+        states = states[world.open_states[states]]
+        kinds, origins = world.cells.ravel()[states], grid.origins[states]
+        triangles = grid.triangles[states].reshape(-1, 3, 2)
     values, scale = picture.values[states], picture.scale
-    base = cell_rgb(picture.look)[world.cells.ravel()[states]]
+    base = cell_rgb(picture.look)[kinds]
     heat = base if picture.heat is None else picture.heat(base.astype(float), values, scale)
-    origins = grid.origins[states]
     outlined = undefined = np.zeros((0, 2), dtype=np.float32)
     if picture.outlined is not None:
         outlined = origins[picture.outlined[states]]
@@ -583,7 +655,7 @@ def picture_layer(
         origins=origins,
         size=grid.cell_size,
         heat_rgb=heat,
-        triangles=grid.triangles[states].reshape(-1, 3, 2),
+        triangles=triangles,
         triangle_rgb=triangle_colours,
         scale=scale,
         outlined=outlined,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from ipycanvas import canvas as ipycanvas_canvas
@@ -101,6 +103,39 @@ def test_a_new_colour_scale_repaints_the_whole_value_layer(sent):
     shown = painter.paint(view(world, q))
     assert shown.full_values and shown.scale == 500
     assert sent.commands().count("clear") == 2  # the value layer and the overlay
+
+
+def test_a_reload_repaints_the_same_map_and_a_new_theme_or_map_its_own(sent):
+    """The map's commands are kept for a repaint of the same map: after a reload the page
+    gets exactly what the first paint sent, with the values and the overlay as they are;
+    another look or another map is drawn anew, not from what was kept."""
+    world = qw.presets.load("Dangerous")
+    painter = GridPainter(world, cell_size=40)
+    sent.clear()
+    painter.paint(view(world))
+    first = [bytes(memoryview(b)) for b in sent.messages[0][1]]
+    for _ in range(2):
+        painter.forget()
+        sent.clear()
+        assert painter.paint(view(world)).cells
+        assert [bytes(memoryview(b)) for b in sent.messages[0][1]] == first
+
+    def batch(sent):
+        return json.loads(bytes(memoryview(sent.messages[0][1][0])))
+
+    light = qw.widget.colours.look("default", "light")
+    picture = qw.widget.scene.q_picture(world, np.zeros((world.n_states, 4)), look=light)
+    sent.clear()
+    assert painter.paint(view(world, picture=picture)).cells
+    grid_line = "rgba({}, {}, {}, 1)".format(*light.colours.grid_line)
+    assert batch(sent)[2] == [ipycanvas_canvas.COMMANDS["set"], [0, grid_line]]
+    closed = int(np.count_nonzero(~world.open_states))
+    edited = world.with_cell(2, 1, "#")
+    assert world.cell(2, 1) == qw.Cell.EMPTY
+    sent.clear()
+    assert painter.paint(view(edited)).cells
+    cells = next(c for c in batch(sent) if c[0] == ipycanvas_canvas.COMMANDS["fillStyledRects"])
+    assert cells[1][0]["shape"] == [closed + 1]  # the new wall's square is drawn
 
 
 def test_an_edited_map_repaints_the_cells_and_a_new_size_resizes():
