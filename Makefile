@@ -1,6 +1,8 @@
 # qwidget: `make lessons` opens the lessons, `make test` runs every check CI runs.
 # Everything is installed into .venv; the only system packages are Debian's chromium and its
-# colour emoji font (the widget draws its cells' glyphs as emoji).
+# colour emoji font. The widget draws no emoji (its glyphs are shapes, its words plain text); the
+# font is for the lessons' printed marks (✅ ❌ 🔒), which `python -m qwidget doctor` checks and
+# tests/test_cli_doctor.py expects this machine to have.
 
 PYTHON   ?= python3
 VENV     := .venv
@@ -114,7 +116,8 @@ $(OVERRIDES): Makefile | $(BIN)/python
 	echo '$(NOTIFICATIONS)' > $@
 
 # Debian's chromium for the browser tests (Playwright cannot download its own browser here),
-# with the emoji font the widget's glyphs need.
+# with the emoji font of the lessons' marks (the doctor's font test looks for it; the widget's
+# own no-emoji test starts a Chromium whose fontconfig rejects it).
 chromium:
 	@test -x $(CHROMIUM) && test -f $(EMOJI_FONT) || { \
 		$(SUDO) apt-get update && \

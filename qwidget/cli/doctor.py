@@ -5,7 +5,8 @@ environment (where this command runs) and their front-end extensions in the Jupy
 (``share/jupyter/labextensions/<name>/package.json`` under one of its data folders). A missing or
 mismatched half shows as a blank output or "Error displaying widget", with no hint why; the
 doctor names it and says what to install. It also checks the comms-over-subshells setting that
-README.md asks hub admins to turn off, and the emoji font the grid's glyphs are drawn with.
+README.md asks hub admins to turn off, and the emoji font the lessons' printed marks (✅ ❌ 🔒)
+are drawn with (the widget itself draws no emoji: its glyphs are shapes, its words plain text).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ MANAGER_MAJOR_FOR_IPYWIDGETS = {7: 3, 8: 5}
 CANVAS_EXTENSION = "ipycanvas"
 SUBSHELL_PLUGIN = "@jupyterlab/apputils-extension:kernels-settings"
 SUBSHELL_SETTING = "commsOverSubshells"
-ROBOT = 0x1F916  # 🤖, the agent's glyph: a font that has it has the widget's emoji
+MARK = 0x2705  # ✅, the lessons' "right" mark: only a colour emoji font has it
 
 
 @dataclass(frozen=True)
@@ -253,7 +254,7 @@ def _check_font(run=subprocess.run) -> Finding:
         )
     try:
         listed = run(
-            ["fc-list", f":charset={ROBOT:x}", "family"], capture_output=True, text=True, timeout=20
+            ["fc-list", f":charset={MARK:x}", "family"], capture_output=True, text=True, timeout=20
         ).stdout
     except (OSError, subprocess.SubprocessError):
         listed = ""
@@ -262,13 +263,14 @@ def _check_font(run=subprocess.run) -> Finding:
         return Finding(
             OK,
             "emoji font",
-            "the cells' glyphs (🤖 🚀 🏆 🧱 💀) have a font: " + ", ".join(families[:3]),
+            "the lessons' printed marks (✅ ❌ 🔒) have a font: " + ", ".join(families[:3]),
         )
     return Finding(
         WARNING,
         "emoji font",
-        "no font on this machine has the cells' emoji (🤖 U+1F916), so a browser here draws "
-        "empty boxes; the glyphs are drawn with the fonts of the machine that shows the page",
+        "no font on this machine has the lessons' marks (✅ U+2705), so a browser here shows "
+        "empty boxes where a lesson prints ✅ or ❌ (the widget needs no emoji font); marks are "
+        "drawn with the fonts of the machine that shows the page",
         "on Debian/Ubuntu: apt-get install fonts-noto-color-emoji (on the machines that run "
         "the browsers)",
     )

@@ -206,7 +206,7 @@ def _n_step_html(sim: Simulation, record: StepRecord, world: GridWorld) -> str:
             lines.append(f"n = {n}: this step's reward completes the return of an earlier pair.")
         lines.extend(_n_step_line(update, record, world) for update in updates)
     body = "".join(_line(text) for text in lines)
-    return panels._card("🧮 Q-update calculation", f'<div class="qw-rules">{body}</div>')
+    return panels._card("Q-update calculation", f'<div class="qw-rules">{body}</div>')
 
 
 def update_html(sim: Simulation, world: GridWorld | None = None) -> str:
@@ -321,10 +321,10 @@ def schedule_html(sim: Simulation) -> str:
     if upcoming is not None:
         steps = upcoming[0]
         left = steps - sim.total_steps
-        text = f"🔀 {now} at step {steps:,}, in <b>{left:,}</b> step{'s' if left != 1 else ''}"
+        text = f"⇄ {now} at step {steps:,}, in <b>{left:,}</b> step{'s' if left != 1 else ''}"
     else:
         steps = max(step for step, _ in sim.schedule)
-        text = f"🔀 {past} at step {steps:,}; the map stays as it is now"
+        text = f"⇄ {past} at step {steps:,}; the map stays as it is now"
     return f'<div class="qw-schedule qw-muted" style="margin-top:4px">{text}</div>'
 
 

@@ -277,7 +277,7 @@ class ComparisonWidget(widgets.VBox):
         )
         curve_card.add_class("qw-card")
         names = " vs ".join(ALL_METHODS[method] for method in comparison.methods)
-        title = widgets.HTML(f'<span class="qw-title">⚖️ {names}, side by side</span>')
+        title = widgets.HTML(f'<span class="qw-title">{names}, side by side</span>')
         top = widgets.HBox(
             [title, self._status], layout=widgets.Layout(align_items="center", grid_gap="16px")
         )

@@ -111,7 +111,7 @@ def repeat_html(result: Repeat | None, parameters: str = "") -> str:
 def curve_title_html(window: int) -> str:
     """The learning curve's heading: what the solid and the dashed lines are."""
     return (
-        '<div class="qw-h">📈 Learning curves <span class="qw-muted">· reward per episode, '
+        '<div class="qw-h">Learning curves <span class="qw-muted">· reward per episode, '
         f"{window}-episode average: solid lines this run, dashed lines a Repeat's mean with "
         "± 1 standard error shaded</span></div>"
     )
@@ -151,14 +151,14 @@ class ComparisonControls:
 
     def show_running(self, running: bool) -> None:
         """The Run button reads Pause while the agents run."""
-        self.run.description = "⏸ Pause" if running else "▶ Run"
+        self.run.description = "▮▮ Pause" if running else "▶ Run"
         self.run.button_style = "warning" if running else "info"
 
     def show_training(self, training: bool) -> None:
         """While Train N runs: its button reads Stop, the progress bar shows, Run, Step and
         Repeat wait."""
         self.progress.layout.visibility = "visible" if training else "hidden"
-        self.train.description = "■ Stop" if training else "⚡ episodes"
+        self.train.description = "■ Stop" if training else "▶▶ episodes"
         self.train.button_style = "danger" if training else "warning"
         for button in (self.run, self.step, self.repeat):
             button.disabled = training
@@ -217,7 +217,7 @@ def build_comparison_controls(
         "Reset All", "qw-reset-all", "Forget everything every agent learned", "danger"
     )
     episodes = _count(500, 1, 100_000, "Train", "qw-episodes", "124px")
-    train = _button("⚡ episodes", "qw-train", "Train every agent that many episodes", "warning")
+    train = _button("▶▶ episodes", "qw-train", "Train every agent that many episodes", "warning")
     progress = widgets.IntProgress(
         value=0, min=0, max=1, layout=widgets.Layout(width="90px", visibility="hidden")
     )

@@ -38,11 +38,11 @@ __all__ = [
 
 #: The edit tools: trait value, button label, CSS class suffix.
 TOOLS = (
-    ("wall", "🧱 Wall"),
-    ("pit", "💀 Pit"),
-    ("goal", "🏆 Goal"),
-    ("empty", "⬜ Empty"),
-    ("reward", "💰 Reward"),  # a cell's own reward (``reward_editing``)
+    ("wall", "Wall"),
+    ("pit", "Pit"),
+    ("goal", "Goal"),
+    ("empty", "Empty"),
+    ("reward", "Reward"),  # a cell's own reward (``reward_editing``)
 )
 TOOL_NAMES = tuple(name for name, _ in TOOLS)
 #: The widget's traits that a control shows: trait name -> field of :class:`Controls`.
@@ -149,7 +149,7 @@ class Controls:
 
     def show_running(self, running: bool) -> None:
         """The Run button reads Pause while the agent runs."""
-        self.run.description = "⏸ Pause" if running else "▶ Run"
+        self.run.description = "▮▮ Pause" if running else "▶ Run"
         self.run.button_style = "warning" if running else "info"
 
     def show_training(self, training: bool) -> None:
@@ -157,7 +157,7 @@ class Controls:
         and Run, Step and the sweeps wait."""
         self.training = training
         self.progress.layout.visibility = "visible" if training else "hidden"
-        self.train.description = "■ Stop" if training else "⚡ episodes"
+        self.train.description = "■ Stop" if training else "▶▶ episodes"
         self.train.button_style = "danger" if training else "warning"
         for button in self.waiting_for_training:
             button.disabled = training or id(button) in self.locked
@@ -260,7 +260,7 @@ def build_controls(
         layout=widgets.Layout(width="114px"),
     )
     episodes.add_class("qw-episodes")
-    train = _button("⚡ episodes", "qw-train", "Train that many episodes at full speed", "warning")
+    train = _button("▶▶ episodes", "qw-train", "Train that many episodes at full speed", "warning")
     progress = widgets.IntProgress(
         value=0, min=0, max=1, layout=widgets.Layout(width="90px", visibility="hidden")
     )
@@ -310,8 +310,9 @@ def build_controls(
     tools = {}
     for name, label in TOOLS:
         tools[name] = _button(label, f"qw-tool-{name}", f"Click cells to toggle {name}", "", "84px")
+        tools[name].add_class("qw-tool")  # its swatch: the cell's glyph (panels.CSS)
     tools["reward"].tooltip = "Click a cell to give it its own reward (the number beside)"
-    tools["reward"].layout.width = "100px"
+    tools["reward"].layout.width = "112px"
     cell_reward = build_cell_reward()
     rewards, reward_row = build_reward_fields()
     restore = _button("↺ Map", "qw-restore", "Restore the environment's map; learning restarts")

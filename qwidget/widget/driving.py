@@ -72,7 +72,7 @@ def build_driving() -> DrivingControls:
     where.add_class("qw-where")
     manual = widgets.ToggleButton(
         value=False,
-        description="🕹 Manual",
+        description="Manual",
         tooltip="You choose every move (the arrow buttons); the agent learns from them",
         layout=widgets.Layout(width="96px", min_width="96px"),
     )
@@ -295,6 +295,6 @@ def _where_html(sim, ahead: int) -> str:
         return f'<span class="qw-muted">{here} · now</span>'
     later = f"{ahead} later step{'s' if ahead != 1 else ''}"
     return (
-        f'<span class="qw-warn">⏪ {here}</span> <span class="qw-muted">· {later} kept: '
+        f'<span class="qw-warn">◀◀ {here}</span> <span class="qw-muted">· {later} kept: '
         "slide right to see them again; Step or Run from here drops them</span>"
     )

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import ipywidgets as widgets
 
 from ..engine.simulation import Simulation
-from . import beyond, panels, scene, student_rules
+from . import beyond, glyphs, panels, scene, student_rules
 from .canvas import CurvePainter, GridPainter
 from .scene import Picture
 
@@ -130,7 +130,7 @@ def arrange(
     )
     shown.say("")
     curve_title = widgets.HTML(
-        '<div class="qw-h">📈 Learning curve <span class="qw-muted" style="text-transform:'
+        '<div class="qw-h">Learning curve <span class="qw-muted" style="text-transform:'
         f'none">· reward per episode <span class="qw-pos">━</span> and its '
         f'{curve.window}-episode average <span class="qw-mean">━</span></span></div>'
     )
@@ -140,7 +140,10 @@ def arrange(
         [shown.stats, shown.choice, shown.update, curve_card, shown.log],
         layout=widgets.Layout(width=f"{RIGHT_WIDTH}px", min_width=f"{RIGHT_WIDTH}px"),
     )
-    title = widgets.HTML('<span class="qw-title">🤖 Q-learning in a gridworld</span>')
+    title = widgets.HTML(
+        f'<span class="qw-title">{glyphs.svg_icon("agent", size=22)} Q-learning in a gridworld'
+        "</span>"
+    )
     top = widgets.HBox(
         [title, shown.status], layout=widgets.Layout(align_items="center", grid_gap="16px")
     )

@@ -65,8 +65,56 @@ BOOTSTRAP = {
     "dyna-q+": "max<sub>a'</sub> Q(s',a')",
 }
 
-#: The widget's style sheet (``widget.css`` beside this module), scoped to ``.qw-root``.
-CSS = (Path(__file__).with_name("widget.css")).read_text(encoding="utf-8") + PALETTE_CSS
+
+def _tool_swatches() -> str:
+    """CSS that puts a small picture of each edit tool's cell before its button's word: the
+    glyph the grid draws (:func:`~qwidget.widget.glyphs.svg_icon`), in the dark and the light
+    theme, as an SVG image. No emoji font needed, and the button's accessible name stays
+    its word ("Wall"): the picture is ``content: ""`` with a background, which is not read."""
+    from urllib.parse import quote
+
+    from .colours import look as make_look
+
+    rules = [
+        ".qw-root .qw-tool::before { content: ''; display: inline-block; width: 1.1em; "
+        "height: 1.1em; margin-right: 0.35em; vertical-align: -0.2em; border-radius: 3px; "
+        "background: center / contain no-repeat; box-shadow: 0 0 0 1px rgba(128, 138, 160, 0.55); }"
+    ]
+    for theme, scope in (("dark", ".qw-root"), ("light", ".qw-root.qw-light")):
+        look = make_look("default", theme)
+        kinds = {"wall": Cell.WALL, "pit": Cell.PIT, "goal": Cell.GOAL, "empty": Cell.EMPTY}
+        for name, kind in kinds.items():
+            svg = glyphs.svg_icon(kind, look, 18).replace(
+                "<svg ", '<svg xmlns="http://www.w3.org/2000/svg" ', 1
+            )
+            rules.append(
+                f'{scope} .qw-tool-{name}::before {{ background-image: url("data:image/svg+xml,'
+                f'{quote(svg)}"); }}'
+            )
+        # The reward tool: an empty cell with the dark reward tag the grid draws in its corner.
+        empty = "#{:02x}{:02x}{:02x}".format(*look.colours.cells[Cell.EMPTY])
+        tag = "#{:02x}{:02x}{:02x}".format(*scene.REWARD_TAG_RGB)
+        plus = "#{:02x}{:02x}{:02x}".format(*scene.REWARD_TEXT_RGB[1])
+        svg = (
+            '<svg xmlns="http://www.w3.org/2000/svg" width="18" height="18" viewBox="0 0 18 18">'
+            f'<rect width="18" height="18" fill="{empty}"/>'
+            f'<rect x="6" y="9" width="11" height="8" rx="1.5" fill="{tag}"/>'
+            f'<path d="M11.5 10.5v5M9 13h5" stroke="{plus}" stroke-width="1.6"/></svg>'
+        )
+        rules.append(
+            f'{scope} .qw-tool-reward::before {{ background-image: url("data:image/svg+xml,'
+            f'{quote(svg)}"); }}'
+        )
+    return "\n".join(rules) + "\n"
+
+
+#: The widget's style sheet (``widget.css`` beside this module), scoped to ``.qw-root``, with
+#: the palettes' text colours and the edit tools' swatches.
+CSS = (
+    (Path(__file__).with_name("widget.css")).read_text(encoding="utf-8")
+    + PALETTE_CSS
+    + _tool_swatches()
+)
 
 
 def number(value: float, digits: int = 3) -> str:
@@ -132,7 +180,7 @@ def stats_html(sim: Simulation) -> str:
         f'{learner.epsilon:.3f}</span> · steps in all <span class="qw-num">{sim.total_steps}'
         f'</span> · last episode <span class="qw-num">{last}</span></div>'
     )
-    return _card("📊 Statistics", f'<div class="qw-tiles">{cells}</div>{extra}')
+    return _card("Statistics", f'<div class="qw-tiles">{cells}</div>{extra}')
 
 
 def _q_row(values: Iterable[float], best: Iterable[int] = (), taken: int | None = None) -> str:
@@ -183,7 +231,7 @@ def _sweep_where(sweep: Sweep, world: GridWorld | None) -> str:
 def choice_html(record: StepRecord | Sweep | None, world: GridWorld | None = None) -> str:
     """How the last action was chosen: the roll against ε, explore or exploit, the Q compared,
     and where the ice sent the agent instead (``world`` gives the slip's chance)."""
-    title = "🎲 Action determination"
+    title = "Action determination"
     if isinstance(record, Sweep):
         body = (
             f"<div>A {_sweep_name(record)} chooses no action and moves no agent: it backs up "
@@ -222,8 +270,7 @@ def choice_html(record: StepRecord | Sweep | None, world: GridWorld | None = Non
     slipped = slip_text(record, world)
     if slipped:
         lines.append(
-            f'<span class="qw-slip">🧊 Ice: {escape(slipped)}, to {_cell(record.next_position)}'
-            "</span>"
+            f'<span class="qw-slip">Ice: {escape(slipped)}, to {_cell(record.next_position)}</span>'
         )
     return _card(title, "".join(f"<div>{line}</div>" for line in lines))
 
@@ -271,8 +318,7 @@ def _manual_choice_html(record: StepRecord, world: GridWorld | None) -> str:
     slipped = slip_text(record, world)
     if slipped:
         lines.append(
-            f'<span class="qw-slip">🧊 Ice: {escape(slipped)}, to {_cell(record.next_position)}'
-            "</span>"
+            f'<span class="qw-slip">Ice: {escape(slipped)}, to {_cell(record.next_position)}</span>'
         )
     return "".join(f"<div>{line}</div>" for line in lines)
 
@@ -306,13 +352,13 @@ def _sweep_update_html(sweep: Sweep, world: GridWorld | None) -> str:
         f"(terminal s': R alone); repeated until the largest change is 0, Q becomes {goal}"
     )
     body = f'<table class="qw-table">{table}</table><div class="qw-formula">{formula}</div>'
-    return _card("🧮 Q-update calculation", body)
+    return _card("Q-update calculation", body)
 
 
 def update_html(record: StepRecord | Sweep | None, world: GridWorld | None = None) -> str:
     """The last Q update: s, a, s', R, old Q, the bootstrap value, target, TD error, new Q;
     for a sweep, its largest change (``world`` names the cell)."""
-    title = "🧮 Q-update calculation"
+    title = "Q-update calculation"
     if isinstance(record, Sweep):
         return _sweep_update_html(record, world)
     if record is None:
@@ -399,15 +445,15 @@ def _waiting_update_html(record: StepRecord, world: GridWorld | None) -> str:
     table = "".join(f"<tr><td>{k}</td><td class='qw-num'>{v}</td></tr>" for k, v in rows)
     if record.choice.manual:
         why = (
-            "⏳ This update waits for your next move: Sarsa's target R + γ·Q(s',a') needs "
+            "This update waits for your next move: Sarsa's target R + γ·Q(s',a') needs "
             f"a', the action you take next in s' = {_cell(record.next_position)}."
         )
     else:
-        why = "⏳ This move's update waits: the rule learns from later moves too."
+        why = "This move's update waits: the rule learns from later moves too."
     body = f'<table class="qw-table">{table}</table><div class="qw-waiting">{why}</div>'
     if record.previous_update is not None:
         body += _earlier_update_html(record.previous_update, world)
-    return _card("🧮 Q-update calculation", body)
+    return _card("Q-update calculation", body)
 
 
 def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
@@ -424,11 +470,11 @@ def log_line(record: StepRecord | Sweep, world: GridWorld | None = None) -> str:
     learned = "Q waits" if record.update is None else f"Q={number(record.update.new_q)}"
     end = ""
     if record.terminated:
-        end = " 🏆" if record.reward > 0 else " 💀"
+        end = " · goal" if record.reward > 0 else " · pit"
     elif record.truncated:
-        end = " ⏱"
+        end = " · time limit"
     if record.world_changed:
-        end += " 🔀 map changed"
+        end += " · map changed"
     # n-step Sarsa's update waits for n rewards: no new Q on the first n - 1 steps.
     learned = "Q waits" if record.update is None else f"Q={number(record.update.new_q)}"
     line = (
@@ -458,7 +504,7 @@ def log_html(
         body = '<div class="qw-muted">No steps yet: Run, Step or Train.</div>'
     else:
         body = "".join(_log_entry(r, world) for r in recent)
-    title = '📝 Action log <span class="qw-muted">· episode:step, newest first; DP = sweep</span>'
+    title = 'Action log <span class="qw-muted">· episode:step, newest first; DP = sweep</span>'
 
     return _card(title, f'<div class="qw-log">{body}</div>')
 
@@ -656,7 +702,7 @@ def status_html(message: str = "", warn: bool = False, hint: str | None = None) 
     if not message:
         return (
             '<span class="qw-muted">Click cells to edit them with the chosen tool; the start '
-            "🚀 cannot be changed.</span>"
+            "cannot be changed.</span>"
         )
     cls = "qw-warn" if warn else ""
     return f'<span class="{cls}">{escape(message)}</span>'

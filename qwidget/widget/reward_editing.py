@@ -71,7 +71,7 @@ def build_cell_reward() -> widgets.FloatText:
         style={"description_width": "initial"},
         layout=widgets.Layout(width="96px"),
     )
-    field.tooltip = "With the 💰 Reward tool, a click gives the cell this reward of its own"
+    field.tooltip = "With the Reward tool, a click gives the cell this reward of its own"
     field.add_class("qw-cell-reward")
     return field
 

@@ -192,7 +192,7 @@ def safe_train(sim: Simulation, episodes: int, progress=None) -> np.ndarray:
 def _problem_html(error: StudentCodeError) -> str:
     problem = error.problem
     return (
-        f'<div class="qw-student qw-student-error"><b>⚠ Your {escape(error.role)} '
+        f'<div class="qw-student qw-student-error"><b>Your {escape(error.role)} '
         f"{escape(problem.heading)}</b>: {problem.html()}<br>The step was undone: Q is as it "
         "was before it, and the run paused. Fix the function, assign it again "
         "(<code>w.update = …</code>) and press Step or Run.</div>"
@@ -214,11 +214,11 @@ def update_html(sim: Simulation, world: GridWorld | None = None) -> str:
     learner, record = sim.learner, sim.last
     problem = getattr(learner, "problem", None)
     if problem is not None:  # no step to show: it was undone
-        return f'<div class="qw-h">🧮 Q-update calculation</div>{_problem_html(problem)}'
+        return f'<div class="qw-h">Q-update calculation</div>{_problem_html(problem)}'
     note = _NOTES.get(learner)
     if note is not None:
         return panels.update_html(record, world) + (
-            f'<div class="qw-student qw-student-differs">⚠ {escape(note)}</div>'
+            f'<div class="qw-student qw-student-differs">{escape(note)}</div>'
         )
 
     update = getattr(record, "update", None)
@@ -268,9 +268,9 @@ def choice_html(sim: Simulation, world: GridWorld | None = None) -> str:
     ]
     slipped = panels.slip_text(record, world)
     if slipped:
-        lines.append(f'<span class="qw-slip">🧊 Ice: {escape(slipped)}</span>')
+        lines.append(f'<span class="qw-slip">Ice: {escape(slipped)}</span>')
     body = "".join(f"<div>{line}</div>" for line in lines)
-    return f'<div class="qw-h">🎲 Action determination</div>{body}'
+    return f'<div class="qw-h">Action determination</div>{body}'
 
 
 def log_html(sim: Simulation, world: GridWorld | None = None) -> str:

@@ -127,6 +127,31 @@ world = qw.GridWorld.from_text("S.#.G\\n..X..\\n.....")
 w = qw.QLearningWidget(world=world, seed=0, cell_size=60)
 w"""
 
+#: Every character of the widget's text, tooltips and accessible names that is in an emoji
+#: block (pictographs, the symbols and dingbats, the arrows and shapes of U+2B00, the media
+#: symbols ⏩ ⏪ ⏸ ⏱ ⏳ and the emoji variation selector), save ✓ and ✗: DejaVu Sans and
+#: Liberation have those two (`fc-list ':charset=2713'`), as they have ▶ ◀ ■ ▮ ⇄ outside these
+#: blocks. The lessons' markdown may keep its emoji (GitHub renders them); the widget may not.
+_EMOJI_IN_WIDGET = r"""() => {
+    const emoji = new RegExp('[\\u{1F000}-\\u{1FAFF}\\u{2600}-\\u{27BF}\\u{2B00}-\\u{2BFF}'
+                             + '\\u{23E9}-\\u{23FA}\\u{FE0F}]', 'u');
+    const found = [];
+    for (const root of document.querySelectorAll('.qw-root')) {
+        const texts = [root.innerText];
+        for (const e of root.querySelectorAll('[title], [aria-label], [placeholder]')) {
+            texts.push(e.getAttribute('title') || '', e.getAttribute('aria-label') || '',
+                       e.getAttribute('placeholder') || '');
+        }
+        for (const o of root.querySelectorAll('option')) texts.push(o.textContent);
+        for (const text of texts) {
+            for (const ch of text) {
+                if (emoji.test(ch) && ch !== '\u2713' && ch !== '\u2717') found.push(ch);
+            }
+        }
+    }
+    return [...new Set(found)];
+}"""
+
 # How many pixels of a fresh canvas show colour (not grey) after printing an emoji on it.
 _EMOJI_COLOUR = """() => {
     const c = document.createElement('canvas'); c.width = 60; c.height = 60;
@@ -183,6 +208,21 @@ def test_the_glyphs_are_drawn_without_an_emoji_font(lab, no_emoji_browser):
         wait_for_rgb(canvas, *at(start, 0.42, 0.52), c.agent_eyes)  # the robot's left eye
         wait_for_rgb(canvas, *at(start, 0.5, 0.62), c.agent_face)  # its face
         save(canvas, "looks-glyphs-no-emoji-font")
+        # No emoji in the widget's own words either: the buttons, headings, panels, log,
+        # tooltips and accessible names read the same without the font.
+        nb.kernel("for _ in range(3): w.step()")  # the panels and the log fill in
+        wait_until(lambda: "No steps yet" not in nb.page.locator(".qw-log").first.inner_text())
+        assert nb.page.evaluate(_EMOJI_IN_WIDGET) == []
+        # The edit tools say their word, with a picture of the cell drawn by CSS (no font).
+        for name, word in (("wall", "Wall"), ("pit", "Pit"), ("goal", "Goal"), ("empty", "Empty")):
+            tool = nb.page.locator(f".qw-tool-{name}").first
+            assert tool.inner_text().strip() == word
+            swatch = tool.evaluate(
+                "e => { const s = getComputedStyle(e, '::before');"
+                " return [s.backgroundImage, s.width]; }"
+            )
+            assert swatch[0].startswith('url("data:image/svg+xml') and float(swatch[1][:-2]) > 8
+        save(nb.page.locator(".qw-root").first, "looks-no-emoji-font-widget")
         assert not [e for e in nb.console_errors if "schema" not in e]
     finally:
         nb.close()

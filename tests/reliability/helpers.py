@@ -165,7 +165,7 @@ def check_widget(
     assert [b.button_style == "primary" for b in w._ui.tools.values()] == [
         name == w.edit_tool for name in w._ui.tools
     ]
-    assert w._ui.run.description == ("⏸ Pause" if w.running else "▶ Run")
+    assert w._ui.run.description == ("▮▮ Pause" if w.running else "▶ Run")
     # The rules beyond one step: their parameters reach the learner, their sliders show then.
     for name in beyond.uses(learner.method):
         assert getattr(learner, name) == getattr(w, name), name
@@ -209,7 +209,7 @@ def check_widget(
 
     # Train N in the background disables Run and Step and shows its progress, and only then.
     on = training(w)
-    assert w._ui.train.description == ("■ Stop" if on else "⚡ episodes")
+    assert w._ui.train.description == ("■ Stop" if on else "▶▶ episodes")
     assert w._ui.run.disabled == w._ui.step.disabled == on
     assert w._ui.progress.layout.visibility == ("visible" if on else "hidden")
     assert w.panels.stats.value == panels.stats_html(sim) + beyond.schedule_html(sim)

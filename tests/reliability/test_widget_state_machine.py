@@ -485,7 +485,7 @@ def test_a_double_click_on_train_leaves_run_and_step_usable():
         w._ui.train.click()
         await asyncio.sleep(0.01)
         assert not w._ui.run.disabled and not w._ui.step.disabled
-        assert w._ui.train.description == "⚡ episodes"
+        assert w._ui.train.description == "▶▶ episodes"
         assert w._ui.progress.layout.visibility == "hidden"
         check_widget(w, asyncio.get_running_loop())
         w.close()

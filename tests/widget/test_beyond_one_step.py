@@ -340,7 +340,7 @@ def test_a_scheduled_preset_brings_its_schedule_and_counts_down(widget):
         widget.step()
     assert "in 997 steps" in text(widget.panels.stats.value)
     widget.preset = "Simple"
-    assert widget.simulation.schedule is None and "🔀" not in widget.panels.stats.value
+    assert widget.simulation.schedule is None and "⇄" not in widget.panels.stats.value
     widget.preset = "ShortcutMaze"
     assert "a shortcut opens in the wall at step 3,000" in text(widget.panels.stats.value)
 

@@ -205,7 +205,7 @@ def test_run_and_pause_go_through_the_runner(cliff):
     async def scenario():
         cliff.speed = 0
         cliff.run()
-        assert cliff.running and cliff._ui.run.description == "⏸ Pause"
+        assert cliff.running and cliff._ui.run.description == "▮▮ Pause"
         for _ in range(20):
             await asyncio.sleep(0.02)
             if all(sim.total_steps > 0 for sim in cliff.simulations):

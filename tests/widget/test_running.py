@@ -31,7 +31,7 @@ def test_run_steps_on_its_own_and_pause_stops_it():
     async def body():
         w = qw.QLearningWidget(seed=0, speed=10)
         w.run()
-        assert w.running and w._ui.run.description == "⏸ Pause"
+        assert w.running and w._ui.run.description == "▮▮ Pause"
         await until(lambda: w.simulation.total_steps >= 5)
         w.pause()
         steps = w.simulation.total_steps
@@ -181,7 +181,7 @@ def test_train_button_trains_in_the_background_with_progress():
         assert w._ui.progress.layout.visibility == "visible"
         await until(lambda: w._runner.state == "idle")
         assert w.simulation.episode == 300 and w._ui.progress.value == 300
-        assert w._ui.train.description == "⚡ episodes" and not w._ui.run.disabled
+        assert w._ui.train.description == "▶▶ episodes" and not w._ui.run.disabled
         assert w._ui.progress.layout.visibility == "hidden"
         assert "Trained 300 episodes" in w.panels.status.value
         reference = qw.QLearningWidget(seed=0)
