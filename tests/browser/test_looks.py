@@ -87,6 +87,22 @@ def test_each_palette_and_theme_on_screen(looks_page, palette, theme):
     save(root, f"looks-{palette}-{theme}")
 
 
+#: A control's rendered height and font size, in CSS pixels.
+_SIZE = "e => [e.getBoundingClientRect().height, parseFloat(getComputedStyle(e).fontSize)]"
+#: The controls presentation mode must grow: a button, a toggle button, a slider's label and
+#: readout, and the button's text must still fit (not cut with an ellipsis).
+_CONTROLS = (
+    ".qw-run",
+    ".qw-pit-mode .widget-toggle-button",
+    ".qw-alpha .widget-label",
+    ".qw-alpha .widget-readout",
+)
+
+
+def control_sizes(nb) -> dict[str, list[float]]:
+    return {css: nb.page.locator(f".qw-root {css}").first.evaluate(_SIZE) for css in _CONTROLS}
+
+
 def test_presentation_mode_is_larger_on_screen(looks_page):
     nb = looks_page
     nb.kernel("w.palette = 'default'; w.theme = 'light'; w.presentation = False")
@@ -94,6 +110,7 @@ def test_presentation_mode_is_larger_on_screen(looks_page):
     canvas = grid(nb)
     small = canvas.bounding_box()
     font = nb.page.locator(".qw-root").first.evaluate("e => getComputedStyle(e).fontSize")
+    before = control_sizes(nb)
     nb.kernel("w.presentation = True")
     size = int(kernel_value(nb, "w.painter.grid.cell_size"))
     assert size == 72
@@ -102,6 +119,14 @@ def test_presentation_mode_is_larger_on_screen(looks_page):
     assert large["width"] >= 1.45 * small["width"]
     bigger = nb.page.locator(".qw-root").first.evaluate("e => getComputedStyle(e).fontSize")
     assert float(bigger.rstrip("px")) > float(font.rstrip("px"))
+    # The controls grow with the text: taller buttons and slider rows, larger words.
+    after = control_sizes(nb)
+    for css in _CONTROLS:
+        (height, text), (new_height, new_text) = before[css], after[css]
+        assert new_text >= 1.25 * text, (css, before[css], after[css])
+        assert new_height >= 1.25 * height, (css, before[css], after[css])
+    run = nb.page.locator(".qw-root .qw-run").first
+    assert run.evaluate("e => e.scrollWidth <= e.clientWidth")  # "▶ Run" is not cut
     # A click lands on the cell under the mouse at the new size: make (5, 1) a wall.
     canvas.click(position={"x": (CELL[0] + 0.5) * size, "y": (CELL[1] + 0.5) * size})
     wait_until(lambda: kernel_value(nb, f"w.world.cell{CELL}.name") == "WALL")
