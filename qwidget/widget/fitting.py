@@ -12,7 +12,12 @@ plan, and :func:`apply` carries it out on the widget's parts:
   Q-update panel comes first, above the action choice and the statistics, so Run, the grid
   and the arithmetic of the step fit on one screen;
 - on a narrow room the edit tools take the width of their labels, so the controls wrap into
-  fewer rows.
+  fewer rows;
+- on a short window or a narrow room the controls are compact (the ``qw-compact`` class,
+  rules in widget.css): their rows flow into one another, so a row holds as many controls as
+  fit instead of breaking where a group ends, in slightly lower rows and shorter sliders.
+  At 1366 × 768 this brings Back and the timeline up under the grid, at 1024 × 768 the whole
+  grid under the controls.
 
 :func:`arrangement` is pure, so the plan can be tested without a browser.
 """
@@ -23,7 +28,7 @@ from dataclasses import dataclass
 
 from .layout import GRID_TARGET, RIGHT_WIDTH
 
-__all__ = ["Arrangement", "arrangement", "apply"]
+__all__ = ["Arrangement", "arrangement", "apply", "COMPACT_CLASS"]
 
 #: The widget's padding on each side and the gap between grid and panels (widget.css, layout).
 PADDING, GAP = 14, 14
@@ -38,6 +43,9 @@ NARROW = 1000
 #: On a short window, the height the controls above the grid and the page's own bars take:
 #: the grid gets the rest, so Run, the whole grid and the panels fit on one screen.
 ABOVE_GRID = 400
+#: The same when the panels go below the grid (a narrow room): the compact controls take more
+#: rows there (measured at 1024 × 768: 360 pixels from the notebook's top to the grid).
+ABOVE_STACKED_GRID = 460
 #: The smallest grid a short window shrinks it to.
 SHORTEST_GRID = 240
 
@@ -58,6 +66,8 @@ class Arrangement:
         The Q-update panel comes first, before the action choice and the statistics.
     narrow : bool
         The edit tools are as wide as their labels.
+    compact : bool
+        The controls are compact (short window or narrow room).
     """
 
     grid_target: int = GRID_TARGET
@@ -65,6 +75,11 @@ class Arrangement:
     panel_width: int = RIGHT_WIDTH
     update_first: bool = False
     narrow: bool = False
+    compact: bool = False
+
+
+#: The CSS class of compact controls (widget.css).
+COMPACT_CLASS = "qw-compact"
 
 
 def arrangement(width: int, height: int = 0) -> Arrangement:
@@ -88,17 +103,29 @@ def arrangement(width: int, height: int = 0) -> Arrangement:
     tall = max(SHORTEST_GRID, height - ABOVE_GRID) if short else GRID_TARGET
     if beside_room >= SMALLEST_GRID:
         grid = min(GRID_TARGET, beside_room, tall)
-        return Arrangement(grid, True, RIGHT_WIDTH, short or grid < GRID_TARGET, narrow)
+        return Arrangement(
+            grid, True, RIGHT_WIDTH, short or grid < GRID_TARGET, narrow, short or narrow
+        )
     room = max(inner, 200)
-    return Arrangement(min(GRID_TARGET, room, tall), False, min(RIGHT_WIDTH, room), short, narrow)
+    if short:
+        tall = max(SHORTEST_GRID, height - ABOVE_STACKED_GRID)
+    return Arrangement(
+        min(GRID_TARGET, room, tall), False, min(RIGHT_WIDTH, room), short, narrow, short or narrow
+    )
 
 
-def apply(plan: Arrangement, painter, panels, tools) -> bool:
+def apply(plan: Arrangement, painter, panels, tools, root=None) -> bool:
     """Lay the widget's parts out by ``plan``; True if the grid's size changed (repaint all).
 
     ``painter`` is the ``GridPainter``, ``panels`` the layout's ``Panels``, ``tools`` the
-    edit tools' buttons.
+    edit tools' buttons, ``root`` the widget's outer box (it gets ``COMPACT_CLASS``).
     """
+    if root is not None:
+        compact = COMPACT_CLASS in root._dom_classes
+        if plan.compact and not compact:
+            root.add_class(COMPACT_CLASS)
+        elif compact and not plan.compact:
+            root.remove_class(COMPACT_CLASS)
     resized = painter.set_target(plan.grid_target)
     panels.least = plan.grid_target + 1
     right, main = panels.right, panels.main
@@ -115,7 +142,9 @@ def apply(plan: Arrangement, painter, panels, tools) -> bool:
     if tuple(right.children) != wanted:
         right.children = wanted
     for button in tools:
-        tool_width = "auto" if plan.narrow else "84px"
+        # The reward tool's word is the longest: it keeps its own width (controls.py).
+        wide = "112px" if "qw-tool-reward" in button._dom_classes else "84px"
+        tool_width = "auto" if plan.narrow else wide
         if button.layout.width != tool_width:
             button.layout.width = tool_width
     return resized

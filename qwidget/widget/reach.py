@@ -175,7 +175,7 @@ class Reachable:
     def _fit_room(self, _change=None) -> None:
         """Arrange grid and panels for the room the browser reported (see ``fitting``)."""
         plan = fitting.arrangement(self._reach.width, self._reach.height)
-        if fitting.apply(plan, self.painter, self.panels, self._ui.tools.values()):
+        if fitting.apply(plan, self.painter, self.panels, self._ui.tools.values(), self):
             self.render(full=True)
 
     # -- what the browser sends -------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The widget fits the screen it is on: at 1366x768 in JupyterLab with the file browser open,
-Run, Step, the whole grid and the Q-update panel are on screen together; at 1024x768 the
-panels go below the grid and nothing is cut off; at 1920x1080 and at 150 % zoom nothing is
+Run, Step, the whole grid, Back with the timeline and the Q-update panel are on screen
+together; at 1024x768 the panels go below the grid, Run, Step and the whole grid are on screen
+together and nothing is cut off; at 1920x1080 and at 150 % zoom nothing is
 cut off either. Screenshots: tests/browser/artifacts/layout-*.png.
 """
 
@@ -32,7 +33,8 @@ _MEASURE = """() => {
     return {
         visible: box(scroller), viewport: [0, 0, window.innerWidth, window.innerHeight],
         root: box(root), run: one('.qw-run'), step: one('.qw-step'), grid: one('.qw-canvas'),
-        update: one('.qw-qupdate'), parts,
+        update: one('.qw-qupdate'), back: one('.qw-back'), timeline: one('.qw-timeline'),
+        controls: one('.qw-controls'), parts,
         overflow: root.scrollWidth - root.clientWidth,
         areaOverflow: root.parentElement.scrollWidth - root.parentElement.clientWidth,
     };
@@ -97,11 +99,21 @@ def assert_nothing_cut_off(found):
         assert across(part, room) and across(part, found["viewport"]), (part, room)
 
 
-def assert_run_grid_and_update_together(found):
+def on_screen(found) -> list[float]:
+    """What the notebook shows without scrolling: its visible area within the viewport."""
     view = [max(a, b) for a, b in zip(found["visible"][:2], found["viewport"][:2], strict=True)]
     view += [min(a, b) for a, b in zip(found["visible"][2:], found["viewport"][2:], strict=True)]
-    for name in ("run", "step", "grid", "update"):
+    return view
+
+
+def assert_on_screen(found, *names):
+    view = on_screen(found)
+    for name in names:
         assert inside(found[name], view), (name, found[name], view)
+
+
+def assert_run_grid_and_update_together(found):
+    assert_on_screen(found, "run", "step", "grid", "update")
 
 
 @pytest.fixture(scope="module")
@@ -130,6 +142,9 @@ def test_1366x768_with_the_file_browser_open_shows_run_grid_and_update_together(
     found = settle(nb)
     assert_nothing_cut_off(found)
     assert_run_grid_and_update_together(found)
+    # The compact controls leave room for Back and the timeline under the grid, on screen too.
+    assert_on_screen(found, "back", "timeline")
+    assert found["back"][1] >= found["grid"][3] - 1
     assert found["update"][0] > found["grid"][2]
     shoot(nb, "layout-1366x768")
     assert kernel_value(nb, "w.errors.text") == ""
@@ -141,6 +156,9 @@ def test_1024x768_stacks_the_panels_and_cuts_nothing_off(sized_page):
     found = settle(nb)
     assert_nothing_cut_off(found)
     assert found["update"][1] > found["grid"][3]  # below the grid
+    # The compact controls take few enough rows that Run, Step and the whole grid are on
+    # screen together (the Q-update panel comes next, first under the grid).
+    assert_on_screen(found, "run", "step", "grid")
     shoot(nb, "layout-1024x768")
     shoot(nb, "layout-1024x768-whole", full_page=True)
 

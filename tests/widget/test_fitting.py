@@ -53,3 +53,13 @@ def test_a_cell_size_the_user_chose_is_kept():
     w._reach.width, w._reach.height = 700, 768
     assert w.painter.grid.cell_size == 60
     w.close()
+
+
+def test_a_short_window_or_a_narrow_room_makes_the_controls_compact():
+    assert arrangement(934, 768).compact and arrangement(600, 1080).compact
+    assert not arrangement(1500, 1080).compact
+    w = qw.QLearningWidget(preset="Simple", seed=0)
+    w._reach.width, w._reach.height = 934, 768
+    assert "qw-compact" in w._dom_classes
+    w._reach.width, w._reach.height = 1600, 1080
+    assert "qw-compact" not in w._dom_classes
