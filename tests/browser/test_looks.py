@@ -87,6 +87,22 @@ def test_each_palette_and_theme_on_screen(looks_page, palette, theme):
     save(root, f"looks-{palette}-{theme}")
 
 
+#: A control's rendered height and font size, in CSS pixels.
+_SIZE = "e => [e.getBoundingClientRect().height, parseFloat(getComputedStyle(e).fontSize)]"
+#: The controls presentation mode must grow: a button, a toggle button, a slider's label and
+#: readout, and the button's text must still fit (not cut with an ellipsis).
+_CONTROLS = (
+    ".qw-run",
+    ".qw-pit-mode .widget-toggle-button",
+    ".qw-alpha .widget-label",
+    ".qw-alpha .widget-readout",
+)
+
+
+def control_sizes(nb) -> dict[str, list[float]]:
+    return {css: nb.page.locator(f".qw-root {css}").first.evaluate(_SIZE) for css in _CONTROLS}
+
+
 def test_presentation_mode_is_larger_on_screen(looks_page):
     nb = looks_page
     nb.kernel("w.palette = 'default'; w.theme = 'light'; w.presentation = False")
@@ -94,6 +110,7 @@ def test_presentation_mode_is_larger_on_screen(looks_page):
     canvas = grid(nb)
     small = canvas.bounding_box()
     font = nb.page.locator(".qw-root").first.evaluate("e => getComputedStyle(e).fontSize")
+    before = control_sizes(nb)
     nb.kernel("w.presentation = True")
     size = int(kernel_value(nb, "w.painter.grid.cell_size"))
     assert size == 72
@@ -102,6 +119,14 @@ def test_presentation_mode_is_larger_on_screen(looks_page):
     assert large["width"] >= 1.45 * small["width"]
     bigger = nb.page.locator(".qw-root").first.evaluate("e => getComputedStyle(e).fontSize")
     assert float(bigger.rstrip("px")) > float(font.rstrip("px"))
+    # The controls grow with the text: taller buttons and slider rows, larger words.
+    after = control_sizes(nb)
+    for css in _CONTROLS:
+        (height, text), (new_height, new_text) = before[css], after[css]
+        assert new_text >= 1.25 * text, (css, before[css], after[css])
+        assert new_height >= 1.25 * height, (css, before[css], after[css])
+    run = nb.page.locator(".qw-root .qw-run").first
+    assert run.evaluate("e => e.scrollWidth <= e.clientWidth")  # "▶ Run" is not cut
     # A click lands on the cell under the mouse at the new size: make (5, 1) a wall.
     canvas.click(position={"x": (CELL[0] + 0.5) * size, "y": (CELL[1] + 0.5) * size})
     wait_until(lambda: kernel_value(nb, f"w.world.cell{CELL}.name") == "WALL")
@@ -126,6 +151,31 @@ import qwidget as qw
 world = qw.GridWorld.from_text("S.#.G\\n..X..\\n.....")
 w = qw.QLearningWidget(world=world, seed=0, cell_size=60)
 w"""
+
+#: Every character of the widget's text, tooltips and accessible names that is in an emoji
+#: block (pictographs, the symbols and dingbats, the arrows and shapes of U+2B00, the media
+#: symbols ⏩ ⏪ ⏸ ⏱ ⏳ and the emoji variation selector), save ✓ and ✗: DejaVu Sans and
+#: Liberation have those two (`fc-list ':charset=2713'`), as they have ▶ ◀ ■ ▮ ⇄ outside these
+#: blocks. The lessons' markdown may keep its emoji (GitHub renders them); the widget may not.
+_EMOJI_IN_WIDGET = r"""() => {
+    const emoji = new RegExp('[\\u{1F000}-\\u{1FAFF}\\u{2600}-\\u{27BF}\\u{2B00}-\\u{2BFF}'
+                             + '\\u{23E9}-\\u{23FA}\\u{FE0F}]', 'u');
+    const found = [];
+    for (const root of document.querySelectorAll('.qw-root')) {
+        const texts = [root.innerText];
+        for (const e of root.querySelectorAll('[title], [aria-label], [placeholder]')) {
+            texts.push(e.getAttribute('title') || '', e.getAttribute('aria-label') || '',
+                       e.getAttribute('placeholder') || '');
+        }
+        for (const o of root.querySelectorAll('option')) texts.push(o.textContent);
+        for (const text of texts) {
+            for (const ch of text) {
+                if (emoji.test(ch) && ch !== '\u2713' && ch !== '\u2717') found.push(ch);
+            }
+        }
+    }
+    return [...new Set(found)];
+}"""
 
 # How many pixels of a fresh canvas show colour (not grey) after printing an emoji on it.
 _EMOJI_COLOUR = """() => {
@@ -183,6 +233,21 @@ def test_the_glyphs_are_drawn_without_an_emoji_font(lab, no_emoji_browser):
         wait_for_rgb(canvas, *at(start, 0.42, 0.52), c.agent_eyes)  # the robot's left eye
         wait_for_rgb(canvas, *at(start, 0.5, 0.62), c.agent_face)  # its face
         save(canvas, "looks-glyphs-no-emoji-font")
+        # No emoji in the widget's own words either: the buttons, headings, panels, log,
+        # tooltips and accessible names read the same without the font.
+        nb.kernel("for _ in range(3): w.step()")  # the panels and the log fill in
+        wait_until(lambda: "No steps yet" not in nb.page.locator(".qw-log").first.inner_text())
+        assert nb.page.evaluate(_EMOJI_IN_WIDGET) == []
+        # The edit tools say their word, with a picture of the cell drawn by CSS (no font).
+        for name, word in (("wall", "Wall"), ("pit", "Pit"), ("goal", "Goal"), ("empty", "Empty")):
+            tool = nb.page.locator(f".qw-tool-{name}").first
+            assert tool.inner_text().strip() == word
+            swatch = tool.evaluate(
+                "e => { const s = getComputedStyle(e, '::before');"
+                " return [s.backgroundImage, s.width]; }"
+            )
+            assert swatch[0].startswith('url("data:image/svg+xml') and float(swatch[1][:-2]) > 8
+        save(nb.page.locator(".qw-root").first, "looks-no-emoji-font-widget")
         assert not [e for e in nb.console_errors if "schema" not in e]
     finally:
         nb.close()
