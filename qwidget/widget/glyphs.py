@@ -31,7 +31,16 @@ import numpy as np
 from ..engine.world import Cell, GridWorld
 from .colours import DEFAULT, Look
 
-__all__ = ["Batch", "cell_glyphs", "kind_glyphs", "agent_glyph", "svg_icon", "KINDS", "GLYPH_KINDS"]
+__all__ = [
+    "Batch",
+    "cell_glyphs",
+    "kind_glyphs",
+    "agent_glyph",
+    "svg_icon",
+    "svg_shapes",
+    "KINDS",
+    "GLYPH_KINDS",
+]
 
 #: The shapes a batch may hold, and the ipycanvas call that draws each.
 KINDS = ("polygons", "circles", "rects", "segments", "outlines")
@@ -180,7 +189,8 @@ def agent_glyph(centre: tuple[float, float], size: int, look: Look = DEFAULT):
     )
 
 
-def _svg_shape(batch: Batch) -> str:
+def svg_shapes(batch: Batch) -> str:
+    """A batch as SVG elements: the static pictures draw the same shapes as the canvas."""
     fill = "#{:02x}{:02x}{:02x}".format(*batch.rgb)
     out = []
     for shape in batch.shapes:
@@ -218,7 +228,7 @@ def svg_icon(kind: Cell | str, look: Look = DEFAULT, size: int = 18) -> str:
     else:
         background = look.colours.cells[Cell(kind)]
         batches = kind_glyphs(Cell(kind), np.zeros((1, 2), dtype=np.float32), size, look)
-    body = "".join(_svg_shape(batch) for batch in batches)
+    body = "".join(svg_shapes(batch) for batch in batches)
     fill = "#{:02x}{:02x}{:02x}".format(*background)
     return (
         f'<svg width="{size}" height="{size}" viewBox="0 0 {size} {size}" '

@@ -12,7 +12,7 @@ from html import escape
 import numpy as np
 
 from ..engine.world import GridWorld
-from . import scene
+from . import glyphs, scene
 
 __all__ = ["render_svg"]
 
@@ -98,11 +98,9 @@ def render_svg(
         out.append(
             f'<line x1="0" y1="{row * size}" x2="{grid.width}" y2="{row * size}" stroke="{line}"/>'
         )
-    for mark in scene.marks(world, grid):
-        out.append(
-            f'<text x="{mark.x:.1f}" y="{mark.y:.1f}" font-size="{mark.size:.0f}" '
-            f'text-anchor="middle" dominant-baseline="central">{mark.glyph}</text>'
-        )
+    # The glyphs as the canvas draws them, shapes rather than emoji: a handout or a lab PC
+    # without a colour emoji font shows them all the same.
+    out.extend(glyphs.svg_shapes(batch) for batch in glyphs.cell_glyphs(world, grid.origins, size))
     if values:
         for state, (x, y) in zip(layer.states, layer.origins, strict=True):
             best = q[state].max()
@@ -118,12 +116,7 @@ def render_svg(
             f' stroke-width="{max(2, size // 16)}" stroke-opacity="0.8" stroke-linejoin="round"/>'
         )
     if top.agent is not None:
-        ax, ay = top.agent
-        out.append(f'<circle cx="{ax:.1f}" cy="{ay:.1f}" r="{top.radius:.1f}" fill="#f4f6fb"/>')
-        out.append(
-            f'<text x="{ax:.1f}" y="{ay:.1f}" font-size="{0.42 * size:.0f}" text-anchor="middle" '
-            f'dominant-baseline="central">{scene.AGENT_GLYPH}</text>'
-        )
+        out.extend(glyphs.svg_shapes(batch) for batch in glyphs.agent_glyph(top.agent, size))
     out.append("</g>")
     out.append(
         f'<text x="4" y="{height - 1.5 * font - 4:.1f}" fill="#aab0c0" font-size="{font:.1f}">'

@@ -13,7 +13,7 @@ from nbconvert import HTMLExporter
 from nbconvert.preprocessors import ExecutePreprocessor
 
 import qwidget as qw
-from qwidget.widget import snapshot
+from qwidget.widget import scene, snapshot
 from qwidget.widget.snapshot import SVG_MIME, caption
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
@@ -61,9 +61,14 @@ def test_the_picture_is_the_grid_at_display_time(widget):
     trained = svg_of(widget)
     assert trained != fresh
     assert "episode 30, step 0" in trained
-    # Learned values colour the triangles: the fresh grid has only the zero colour.
-    fresh_colours = set(re.findall(r'<polygon points="[^"]+" fill="(#[0-9a-f]{6})"', fresh))
-    trained_colours = set(re.findall(r'<polygon points="[^"]+" fill="(#[0-9a-f]{6})"', trained))
+
+    # Learned values colour the triangles (drawn before the grid lines, the glyphs after
+    # them): the fresh grid has only the zero colour.
+    def triangle_colours(svg):
+        triangles = svg.split("<line", 1)[0]
+        return set(re.findall(r'<polygon points="[^"]+" fill="(#[0-9a-f]{6})"', triangles))
+
+    fresh_colours, trained_colours = triangle_colours(fresh), triangle_colours(trained)
     assert len(fresh_colours) == 1 and len(trained_colours) > 1
 
 
@@ -116,3 +121,16 @@ def test_a_freshly_executed_notebook_exports_the_trained_grid(tmp_path):
     svgs = [svg for svg in pictures_in(html) if "Cliff · Q-learning · episode 5, step 0" in svg]
     assert len(svgs) == 1
     assert "<polygon" in svgs[0]
+
+
+def test_the_static_picture_draws_its_glyphs_as_shapes_not_emoji():
+    """A handout, GitHub page or lab PC without a colour emoji font shows the same cells."""
+    from qwidget.widget import glyphs
+    from qwidget.widget.svg import render_svg
+
+    world = qw.presets.load("Dangerous")
+    svg = render_svg(world, agent=world.start, cell_size=48)
+    assert not re.search("[\U0001f300-\U0001faff\u2600-\u27bf]", svg)
+    assert "<text" not in svg.split("</g>", 1)[0].split("<g ", 1)[1]  # only the caption is text
+    for batch in glyphs.cell_glyphs(world, scene.layout(world, 48).origins, 48):
+        assert glyphs.svg_shapes(batch) in svg
