@@ -482,8 +482,11 @@ def _walk_monte_carlo(v: Variant) -> dict:
         v_c, v_next = (float(x) for x in rng.integers(5, 16, size=2) / 20)
         ret = 1.0 if end == "right" else 0.0
         answer = v_c + v.alpha * (ret - v_c)
-        # equal estimates would leave TD(0)'s contrasting update with nothing to do
-        if v_c != v_next and not _printed(answer, v_c, v_next, v.alpha, ret):
+        # equal estimates would leave TD(0)'s contrasting update with nothing to do, and the
+        # neighbour on the right (D) is estimated above C, the one on the left (B) below it,
+        # as the true values 2/6, 3/6, 4/6 are
+        ordered = (v_next > v_c) == (after[0] == "D")
+        if v_c != v_next and ordered and not _printed(answer, v_c, v_next, v.alpha, ret):
             break
     return dict(
         walk=" → ".join("C" + after) + f" → the {end} end",

@@ -41,8 +41,8 @@ PINNED = {
     # -6 + 0.2 × (-2 + 0.95 × (-5) - (-6))
     "check-sarsa-update": (7.1, -6.15),
     # V(C) 0.25, the walk leaves on the right (G = 1): 0.25 + 0.1 × (1 - 0.25);
-    # V(C) 0.7, the walk leaves on the left (G = 0): 0.7 + 0.2 × (0 - 0.7)
-    "check-walk-mc": (0.325, 0.56),
+    # V(C) 0.25, C → D → E → D → E → the right end (G = 1): 0.25 + 0.2 × (1 - 0.25)
+    "check-walk-mc": (0.325, 0.4),
     # 3 moves at -1, bootstrap 13: -1 + 0.9 × (-1) + 0.9^2 × (-1) + 0.9^3 × 13;
     # 3 moves at -2, bootstrap 13: -2 + 0.95 × (-2) + 0.95^2 × (-2) + 0.95^3 × 13
     "check-n-step-return": (-2.71 + 0.729 * 13, -5.705 + 0.857375 * 13),
@@ -171,3 +171,11 @@ def test_the_lesson_ends_with_its_check(lesson):
     )
     assert "the lesson's own numbers" in outputs
     assert "✏️" in outputs  # the stored notebook asks; it never answers
+
+
+def test_the_walks_estimates_keep_the_true_values_order():
+    """B is estimated below C and D above it, as their true values 2/6 < 3/6 < 4/6."""
+    numbers = answers.EXERCISES["check-walk-mc"].numbers
+    for student in IDS:
+        drawn = numbers(lessons.variant(student))
+        assert (drawn["v_next"] > drawn["v_c"]) == (drawn["first"] == "D"), student
