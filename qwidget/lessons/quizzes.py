@@ -28,9 +28,7 @@ import zlib
 
 import numpy as np
 
-from .. import engine as _engine
-from ..engine import Action, GridWorld, QLearner, evaluate_policy
-from ..engine.world import Rewards
+from ..engine import Action, GridWorld, QLearner, Rewards, evaluate_policy, value_iteration
 from .answers import _add_varying, _solution
 from .variants import Variant, variant
 
@@ -63,6 +61,17 @@ def _draws(v: Variant, name: str) -> np.random.Generator:
     """A generator of this student's numbers for question ``name`` alone: the same each time,
     and independent of the other questions' draws."""
     return np.random.default_rng([v.seed, zlib.crc32(name.encode("utf-8"))])
+
+
+def _printed(answer: float, *shown: float) -> bool:
+    """Whether ``answer`` reads the same as one of the numbers a question prints."""
+    return any(f"{answer:.4g}" == f"{number:.4g}" for number in shown)
+
+
+def _near(answer: float, shown) -> bool:
+    """Whether ``answer`` is within 0.05 of one of ``shown`` in size, sign aside: close enough
+    to a printed number to be mistaken for it."""
+    return any(abs(abs(answer) - abs(number)) <= 0.05 for number in shown)
 
 
 def answer_key(student_id: str | None = None) -> str:
@@ -119,7 +128,7 @@ def _moves_to_goal(world) -> np.ndarray:
     """The fewest moves from each cell to a goal that enter no pit: value iteration with γ = 1
     on a copy of ``world`` where every move costs 1 and a pit far more."""
     costs = Rewards(step=-1.0, wall=-1.0, pit=-1e6, goal=-1.0)
-    return -_engine.value_iteration(world.replace(rewards=costs), gamma=1.0).max(axis=1)
+    return -value_iteration(world.replace(rewards=costs), gamma=1.0).max(axis=1)
 
 
 def _marked(world, state: int) -> str:
@@ -246,7 +255,7 @@ def _bellman_value(v: Variant) -> dict:
     world, moves, cell = _far_cell(v, "check-bellman-value", 3, 5)
     x, y = world.position(cell)
     k = int(round(moves[cell]))
-    q_star = _engine.value_iteration(world, gamma=v.gamma)
+    q_star = value_iteration(world, gamma=v.gamma)
     terms = _discounted_terms(v.gamma, [v.rewards.step] * (k - 1) + [v.rewards.goal])
     return dict(
         x=x,
@@ -282,7 +291,7 @@ def _repeats_to_fraction(v: Variant) -> dict:
     rng = _draws(v, "check-ripple-repeats")
     percent = int(rng.choice([60, 80, 70]))
     threshold = v.rewards.goal * percent / 100
-    learner = _engine.QLearner(2, alpha=v.alpha, gamma=v.gamma, seed=0)
+    learner = QLearner(2, alpha=v.alpha, gamma=v.gamma, seed=0)
     updates = 0
     while learner.q[0, 0] <= threshold:  # the move into the goal, learned again and again
         learner.update(0, 0, v.rewards.goal, 1, True)
@@ -340,8 +349,6 @@ _check(
 
 
 def _bump_into_the_edge(v: Variant) -> dict:
-    from ..engine import Action, QLearner  # here, so the sections' imports stay apart
-
     rng = _draws(v, "check-bump-update")
     while True:
         up = float(rng.integers(-8, 0))
@@ -352,11 +359,7 @@ def _bump_into_the_edge(v: Variant) -> dict:
         update = learner.update(0, Action.UP, v.rewards.wall, 0, False)
         answer = update.new_q
         printed = {0.0, up, *others, best, v.rewards.wall, update.target, v.alpha, v.gamma}
-        if (
-            best > 0
-            and update.target != up
-            and all(abs(abs(answer) - abs(x)) > 0.05 for x in printed)
-        ):
+        if best > 0 and update.target != up and not _near(answer, printed):
             break
     down, left, right = others
     return dict(
@@ -383,8 +386,6 @@ _check(
 
 
 def _decay_from_wandering(v: Variant) -> dict:
-    from ..engine import QLearner  # here, so the sections' imports stay apart
-
     rng = _draws(v, "check-decay-schedule")
     start = 0.8
     while True:
@@ -416,8 +417,6 @@ _check(
 
 
 def _sarsa_update(v: Variant) -> dict:
-    from ..engine import Action, QLearner  # here, so the sections' imports stay apart
-
     rng = _draws(v, "check-sarsa-update")
     while True:
         old = float(rng.integers(-6, 11))
@@ -431,7 +430,7 @@ def _sarsa_update(v: Variant) -> dict:
         learner.q[1] = row
         update = learner.update(0, Action.RIGHT, v.rewards.step, 1, False, next_action=chosen)
         printed = {0.0, old, *row, v.rewards.step, update.target, v.alpha, v.gamma}
-        if update.target != old and all(abs(abs(update.new_q) - abs(x)) > 0.05 for x in printed):
+        if update.target != old and not _near(update.new_q, printed):
             break
     names = {f"q_{a.name.lower()}": row[a] for a in Action}
     value = row[chosen]
@@ -464,11 +463,6 @@ _check(
 
 
 # -- Lessons 11-16 -------------------------------------------------------------------------
-
-
-def _printed(answer: float, *shown: float) -> bool:
-    """Whether ``answer`` reads the same as one of the numbers a question prints."""
-    return any(f"{answer:.4g}" == f"{number:.4g}" for number in shown)
 
 
 # The random walk's episodes from C that visit C once: the states after C, and the exit.
