@@ -114,6 +114,20 @@ def _body(function) -> str:
 SOLUTIONS = {"q_update": sol.q_loops_in_place, "epsilon_greedy": sol.greedy_two_draws}
 
 
+def _course(root: Path) -> tuple[Path, Path]:
+    """An nbgrader course folder under ``root`` with its config; and its ``source/ps1``."""
+    course = root / "course"
+    source = course / "source" / "ps1"
+    source.mkdir(parents=True)
+    (course / "nbgrader_config.py").write_text(
+        "c = get_config()\n"
+        f"c.CourseDirectory.root = {str(course)!r}\n"
+        "c.CourseDirectory.course_id = 'qwidget'\n"
+        "c.ExecutePreprocessor.timeout = 300\n"
+    )
+    return course, source
+
+
 def _meta(grade_id: str, *, solution=False, grade=False, points=None) -> dict:
     meta = {
         "grade": grade,
@@ -207,15 +221,7 @@ SUBMISSIONS = {
 
 
 def test_nbgrader_grades_the_lesson(nbgrader_bin, tmp_path):
-    course = tmp_path / "course"
-    source = course / "source" / "ps1"
-    source.mkdir(parents=True)
-    (course / "nbgrader_config.py").write_text(
-        "c = get_config()\n"
-        f"c.CourseDirectory.root = {str(course)!r}\n"
-        "c.CourseDirectory.course_id = 'qwidget'\n"
-        "c.ExecutePreprocessor.timeout = 300\n"
-    )
+    course, source = _course(tmp_path)
     (source / "write_the_algorithm.ipynb").write_text(json.dumps(_source_notebook()))
 
     _run(nbgrader_bin, course, "generate_assignment", "ps1", "--force")

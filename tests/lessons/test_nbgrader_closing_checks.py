@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 import pytest
-from test_nbgrader import _meta, _run, nbgrader_bin  # noqa: F401 - the fixture is used by name
+from test_nbgrader import _course, _meta, _run, nbgrader_bin  # noqa: F401 - the fixture is used by name
 
 from qwidget import lessons
 from qwidget.lessons import answers, quizzes
@@ -86,15 +86,7 @@ def test_the_assert_cell_passes_a_right_answer_and_fails_wrong_ones(name, capsys
 @pytest.mark.nbgrader
 def test_nbgrader_grades_a_closing_check(nbgrader_bin, tmp_path):  # noqa: F811
     name = "check-corridor-value"
-    course = tmp_path / "course"
-    source = course / "source" / "ps1"
-    source.mkdir(parents=True)
-    (course / "nbgrader_config.py").write_text(
-        "c = get_config()\n"
-        f"c.CourseDirectory.root = {str(course)!r}\n"
-        "c.CourseDirectory.course_id = 'qwidget'\n"
-        "c.ExecutePreprocessor.timeout = 300\n"
-    )
+    course, source = _course(tmp_path)
     setup = {
         "cell_type": "code",
         "execution_count": None,
