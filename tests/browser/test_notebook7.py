@@ -45,6 +45,10 @@ def test_a_lesson_runs_in_notebook7_and_its_widget_paints_and_steps(notebook7, b
         assert "/notebooks/" in nb.page.url  # Notebook 7's page, not JupyterLab's
         nb.run_all()
         nb.page.set_viewport_size({"width": 1280, "height": 1900})
+        # The widget refits itself to the new room (reach.js tells the kernel, which may
+        # change the controls' rows): wait for that before clicking, or the click can land
+        # while the buttons move.
+        wait_until(lambda: kernel_value(nb, "w._reach.height") == "1900")
         canvas = grid(nb)
         canvas.scroll_into_view_if_needed()
         size = int(kernel_value(nb, "w.painter.grid.cell_size"))
